@@ -1,0 +1,53 @@
+# act_iace — one-command setup, tests, lint, benchmarks and the demo.
+SHELL := /bin/bash
+VENV ?= .venv
+PY := $(VENV)/bin/python
+export MUJOCO_GL ?= egl
+export PYOPENGL_PLATFORM ?= egl
+RENDER_PKGS := libegl1 libegl-mesa0 libgl1-mesa-dri libopengl0 libosmesa6
+PYTEST_ARGS ?=
+
+.PHONY: setup system-deps venv test test-slow test-all lint format bench demo clean
+
+setup: system-deps venv  ## fresh machine: rendering libraries, .venv, project installed editable with dev extras
+
+system-deps:
+	@missing=""; for p in $(RENDER_PKGS); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -n "$$missing" ]; then \
+	  echo "installing rendering libraries:$$missing"; \
+	  SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq $$missing; \
+	fi
+
+venv: $(VENV)/.installed
+
+$(VENV)/.installed: pyproject.toml
+	test -x $(PY) || python3 -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip setuptools wheel
+	$(PY) -m pip install -q -e '.[dev]'
+	touch $@
+
+test: venv  ## the fast suite (what a developer runs; CI runs it too)
+	OMP_NUM_THREADS=2 $(PY) -m pytest -q -m "not slow" $(PYTEST_ARGS)
+
+test-slow: venv  ## end-to-end tests marked slow (CI runs them after `make test`)
+	OMP_NUM_THREADS=2 $(PY) -m pytest -q -m slow $(PYTEST_ARGS)
+
+test-all: test test-slow
+
+lint: venv
+	$(PY) -m ruff check .
+	$(PY) -m ruff format --check .
+
+format: venv
+	$(PY) -m ruff format .
+	$(PY) -m ruff check --fix .
+
+bench: venv  ## every benchmark; each prints one JSON object
+	$(PY) -m act_iace.bench data
+	$(PY) -m act_iace.bench model
+	$(PY) -m act_iace.bench train
+	$(PY) -m act_iace.bench sim
+
+clean:
+	rm -rf $(VENV) .pytest_cache .ruff_cache
