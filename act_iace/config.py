@@ -1,0 +1,141 @@
+"""Typed, validated task and training configuration (the `task:` and `train:` sections of `conf/`).
+
+Entry points turn the composed Hydra config into these objects once (STYLE rule 1); nothing below them
+reads Hydra. `from_dict` helpers accept plain dicts (e.g. `OmegaConf.to_container(cfg, resolve=True)`)
+and refuse unknown or missing keys with one line naming the section and key.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, fields
+from typing import Any, TypeVar
+
+from omegaconf import OmegaConf
+
+TASK_KINDS = ("sync", "async", "anchor")
+WRIST_CAMERAS = ("cam_left_wrist", "cam_right_wrist")
+SCHEDULERS = ("constant", "cosine")
+DEVICES = ("auto", "cpu", "cuda")
+CACHE_DTYPES = ("float32", "float16", "bfloat16")
+
+T = TypeVar("T")
+
+
+@dataclass(frozen=True)
+class TaskConfig:
+    """One task of DESIGN §5: where its episodes are and what the policy observes."""
+
+    name: str
+    kind: str
+    stages: tuple[str, ...]
+    dataset_dir: str
+    cameras: tuple[str, ...]
+    image_size: tuple[int, int]  # (H, W) frames are resized to
+    episode_len: int  # 50 Hz control steps
+    state_dim: int = 14
+    stride: int = 2
+
+    def __post_init__(self) -> None:
+        if self.kind not in TASK_KINDS:
+            raise ValueError(f"task.kind: {self.kind!r} is not one of {', '.join(TASK_KINDS)}")
+        if not self.cameras:
+            raise ValueError(f"task.cameras: task {self.name!r} needs at least one camera")
+        if len(set(self.cameras)) != len(self.cameras):
+            raise ValueError(f"task.cameras: duplicate camera names in {list(self.cameras)}")
+        if len(self.image_size) != 2 or min(self.image_size) < 1:
+            raise ValueError(f"task.image_size: expected [H, W] > 0, got {list(self.image_size)}")
+        for key in ("episode_len", "state_dim", "stride"):
+            if getattr(self, key) < 1:
+                raise ValueError(f"task.{key}: must be >= 1, got {getattr(self, key)}")
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """A training profile (`conf/train/<name>.yaml`). Steps are optimizer steps; epochs are full passes
+    over every (downsampled) timestep of every training episode."""
+
+    profile: str = "custom"
+    batch_size: int = 8
+    epochs: int | None = 100
+    max_steps: int | None = None  # stop after this many steps (whichever of epochs/max_steps comes first)
+    val_fraction: float = 0.2  # episodes held out for the validation loss (seeded split by episode)
+    val_every_steps: int = 0  # 0: once per epoch
+    val_max_batches: int | None = None  # cap validation cost on big datasets
+    ckpt_every_steps: int = 0  # 0: once per epoch; always at the end
+    log_every_steps: int = 10
+    num_workers: int = 0
+    lr: float | None = None  # None: model.optim.lr
+    lr_backbone: float | None = None  # None: model.optim.lr_backbone
+    weight_decay: float | None = None  # None: model.optim.weight_decay
+    scheduler: str = "constant"
+    warmup_steps: int = 0
+    grad_clip: float | None = None
+    device: str = "auto"
+    amp: bool = True  # bf16 autocast, CUDA only
+    compile: bool = False  # torch.compile, CUDA only
+    channels_last: bool = True  # CUDA only
+    pin_memory: bool = True  # CUDA only
+    feature_cache: bool = False  # needs model.freeze_backbone; see act_iace/training/feature_cache.py
+    feature_cache_dtype: str = "float32"
+    deterministic: bool = True
+    progress: bool = True
+    ddp_find_unused_parameters: bool = False
+    max_cache_gb: float | None = None  # passed to the data layer (None: its default)
+
+    def __post_init__(self) -> None:
+        if self.batch_size < 1:
+            raise ValueError(f"train.batch_size: must be >= 1, got {self.batch_size}")
+        if self.epochs is None and self.max_steps is None:
+            raise ValueError("train.epochs / train.max_steps: set at least one of them")
+        if not 0.0 <= self.val_fraction < 1.0:
+            raise ValueError(f"train.val_fraction: must be in [0, 1), got {self.val_fraction}")
+        if self.scheduler not in SCHEDULERS:
+            raise ValueError(f"train.scheduler: {self.scheduler!r} is not one of {', '.join(SCHEDULERS)}")
+        if self.device not in DEVICES:
+            raise ValueError(f"train.device: {self.device!r} is not one of {', '.join(DEVICES)}")
+        if self.feature_cache_dtype not in CACHE_DTYPES:
+            raise ValueError(
+                f"train.feature_cache_dtype: {self.feature_cache_dtype!r} is not one of {', '.join(CACHE_DTYPES)}"
+            )
+        for key in ("val_every_steps", "ckpt_every_steps", "warmup_steps", "num_workers"):
+            if getattr(self, key) < 0:
+                raise ValueError(f"train.{key}: must be >= 0, got {getattr(self, key)}")
+        if self.log_every_steps < 1:
+            raise ValueError(f"train.log_every_steps: must be >= 1, got {self.log_every_steps}")
+
+
+def from_dict(cls: type[T], section: str, values: dict[str, Any]) -> T:
+    """Build dataclass `cls` from `values`; unknown or missing keys fail naming `section.key`."""
+    known = {f.name: f for f in fields(cls)}  # type: ignore[arg-type]
+    unknown = sorted(set(values) - set(known))
+    if unknown:
+        raise ValueError(f"{section}.{unknown[0]}: unknown key; known keys: {', '.join(sorted(known))}")
+    missing = [
+        n
+        for n, f in known.items()
+        if n not in values and f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
+    ]
+    if missing:
+        raise ValueError(f"{section}.{missing[0]}: missing key")
+    converted = {k: tuple(v) if isinstance(v, list) else v for k, v in values.items()}
+    return cls(**converted)
+
+
+def task_from_dict(values: dict[str, Any]) -> TaskConfig:
+    return from_dict(TaskConfig, "task", values)
+
+
+def train_from_dict(values: dict[str, Any]) -> TrainConfig:
+    return from_dict(TrainConfig, "train", values)
+
+
+def _first_set(*values: Any) -> Any:
+    """`${first_set:a,b}`: the first argument that is not None/empty (used for the Hydra run dir)."""
+    return next((v for v in values if v not in (None, "")), None)
+
+
+def register_resolvers() -> None:
+    """Register the OmegaConf resolvers `conf/` uses. Idempotent; call before composing a config."""
+    OmegaConf.register_new_resolver("first_set", _first_set, replace=True)
+

@@ -1,0 +1,120 @@
+"""IACE self-attention between the two arms' tokens, read from a checkpoint with forward hooks.
+
+The IACE encoder (``model.iace``, present in ``iace_*`` models) runs self-attention over
+``[left-arm tokens, right-arm tokens, global tokens (CLS_G, qpos, scene cameras)]``. Hooks on its layers'
+``self_attn`` collect the head-averaged attention weights; hooks on the two local encoders give the
+segment lengths, so each key/query can be labelled with its segment.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+SEGMENTS = ("left", "right", "global")
+
+
+@dataclass
+class IACEAttention:
+    weights: list[np.ndarray]  # per IACE layer, (L, L) head-averaged; rows = queries, sum to 1
+    bounds: dict[str, tuple[int, int]]  # segment -> [start, stop) token indices
+
+    def segment_mass(self, layer: int = -1) -> np.ndarray:
+        """(3, 3): mean over the queries of segment i of the attention mass put on segment j's keys."""
+        w = self.weights[layer]
+        out = np.zeros((len(SEGMENTS), len(SEGMENTS)))
+        for i, qs in enumerate(SEGMENTS):
+            a, b = self.bounds[qs]
+            for j, ks in enumerate(SEGMENTS):
+                c, d = self.bounds[ks]
+                out[i, j] = w[a:b, c:d].sum(axis=1).mean()
+        return out
+
+
+def iace_attention(model: torch.nn.Module, qpos: torch.Tensor, images: torch.Tensor) -> IACEAttention:
+    """Run ``model`` (normalised qpos (1, D), float images (1, N, 3, H, W)) once and collect attention."""
+    iace = getattr(model, "iace", None)
+    if iace is None or not len(iace.layers):
+        name = getattr(getattr(model, "cfg", None), "name", type(model).__name__)
+        raise ValueError(f"iace_attention: model {name!r} has no IACE encoder layers (only iace_* models do)")
+    lengths: list[int] = []
+    weights: list[torch.Tensor] = []
+    handles = [
+        enc.register_forward_hook(lambda m, i, o: lengths.append(o.shape[1])) for enc in model.local_encoders
+    ]
+
+    def keep_weights(module: torch.nn.Module, inputs: Any, output: Any) -> None:
+        # EncoderLayer calls self_attn with need_weights left at True: output = (values, (B, L, L) weights)
+        if output[1] is None:
+            raise RuntimeError("iace_attention: IACE self_attn returned no weights (need_weights=False?)")
+        weights.append(output[1].detach())
+
+    handles += [layer.self_attn.register_forward_hook(keep_weights) for layer in iace.layers]
+    try:
+        was_training = model.training
+        model.eval()
+        with torch.no_grad():
+            model(qpos, images=images)
+        model.train(was_training)
+    finally:
+        for h in handles:
+            h.remove()
+    if model.cfg.iace_input == "cls":
+        lengths = [1, 1]
+    n_left, n_right = lengths[:2]
+    total = weights[0].shape[-1]
+    bounds = {"left": (0, n_left), "right": (n_left, n_left + n_right), "global": (n_left + n_right, total)}
+    return IACEAttention(weights=[w[0].cpu().numpy() for w in weights], bounds=bounds)
+
+
+def attention_from_checkpoint(checkpoint_dir: str | Path, obs: dict[str, Any]) -> IACEAttention:
+    """Load a policy checkpoint and collect IACE attention for one raw observation (as ``select_action``)."""
+    from act_iace.policy import Policy
+
+    policy = Policy.load(checkpoint_dir)
+    qpos = torch.as_tensor(np.asarray(obs["qpos"], dtype=np.float32)).reshape(1, -1)
+    images = torch.as_tensor(np.asarray(obs["images"]))
+    images = images.reshape(1, *images.shape[-4:]).float() / 255.0
+    return iace_attention(policy.model, policy.normalize_qpos(qpos), images)
+
+
+def attention_for_run(checkpoint_dir: str | Path, seed: int = 100000) -> IACEAttention:
+    """IACE attention of a checkpoint (``<run>/checkpoints/<name>``) on its task's first observation."""
+    checkpoint_dir = Path(checkpoint_dir)
+    return attention_from_checkpoint(checkpoint_dir, env_observation(checkpoint_dir.parents[1], seed))
+
+
+def pick_attention_run(records: Any, checkpoint: str = "best") -> Path | None:
+    """The first run (by path) of an ``iace_*`` model that has ``checkpoints/<checkpoint>``; None if none."""
+    for rec in records:
+        model = (rec.run or {}).get("model") or (rec.result.model if rec.result else None)
+        if (
+            model
+            and model.startswith("iace")
+            and (rec.path / "checkpoints" / checkpoint / "policy.json").is_file()
+        ):
+            return rec.path / "checkpoints" / checkpoint
+    return None
+
+
+def env_observation(run_dir: str | Path, seed: int = 100000) -> dict[str, Any]:
+    """The first observation of the run's task env at ``seed``, as ``select_action`` takes it:
+    ``{"qpos": (D,), "images": (N, 3, H, W) uint8}`` in the run's camera order."""
+    # Import the policy stack (torchvision pulls in triton's LLVM) before any EGL/llvmpipe context
+    # exists: the other order segfaults on Mesa machines (seen here with torch 2.14 + mujoco 3.8).
+    import act_iace.policy  # noqa: F401
+    import sim_envs
+    from act_iace.evaluation.run_spec import load_run_spec
+
+    spec = load_run_spec(run_dir)
+    env = sim_envs.make_env(spec.task, image_size=tuple(spec.image_size), cameras=spec.cameras, render=True)
+    try:
+        obs = env.reset(seed)
+    finally:
+        env.close()
+    images = np.stack([obs["images"][c] for c in spec.cameras]).transpose(0, 3, 1, 2)
+    return {"qpos": np.asarray(obs["qpos"], dtype=np.float32), "images": np.ascontiguousarray(images)}

@@ -1,0 +1,314 @@
+"""Roll a trained policy out in its task's sim env and write ``eval/eval_results.json``.
+
+One episode per env seed (``seed_start`` up, skipping any seed the training demos were recorded with),
+at the training rate (policy_hz = 50 / stride), in worker processes that each load the policy and build
+their own env. Finished episodes are appended to ``eval/episodes.jsonl`` as they arrive, so an
+interrupted evaluation resumes where it stopped.
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing as mp
+import os
+import queue
+import time
+import traceback
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from act_iace.evaluation.latency import summarize_ms
+from act_iace.evaluation.run_spec import RunSpec, load_run_spec
+from act_iace.evaluation.video import tile_frames, write_mp4
+
+CONTROL_HZ = 50
+MODES = ("ensemble", "chunk")  # the names of act_iace.policy.ExecutionConfig
+CHECKPOINTS = ("best", "last")
+
+
+@dataclass
+class EvalSettings:
+    """How to evaluate; the fields of ``conf/eval/*.yaml``."""
+
+    episodes: int = 25
+    mode: str = "ensemble"
+    k: float = 0.01
+    chunk_steps: int | None = None
+    workers: int = 2
+    threads: int = 1
+    videos: int = 2
+    checkpoint: str = "best"
+    seed_start: int = 100000
+    device: str = "cpu"
+    max_steps: int | None = None  # cap on policy steps per episode (tests, demos); None = the task's length
+    fresh: bool = False  # discard episodes.jsonl of an earlier evaluation instead of resuming it
+
+    def __post_init__(self) -> None:
+        for key in ("episodes", "workers", "threads"):
+            v = getattr(self, key)
+            if not isinstance(v, int) or isinstance(v, bool) or v < 1:
+                raise ValueError(f"eval.{key}: must be a positive integer, got {v!r}")
+        if self.mode not in MODES:
+            raise ValueError(f"eval.mode: unknown {self.mode!r}; known: {', '.join(MODES)}")
+        if self.checkpoint not in CHECKPOINTS:
+            raise ValueError(f"eval.checkpoint: unknown {self.checkpoint!r}; known: {', '.join(CHECKPOINTS)}")
+        if self.k < 0:
+            raise ValueError(f"eval.k: must be >= 0, got {self.k!r}")
+        for key in ("chunk_steps", "max_steps"):
+            v = getattr(self, key)
+            if v is not None and (not isinstance(v, int) or v < 1):
+                raise ValueError(f"eval.{key}: must be null or a positive integer, got {v!r}")
+        if self.videos < 0 or self.seed_start < 0:
+            raise ValueError("eval.videos and eval.seed_start: must be >= 0")
+
+    def fingerprint(self) -> dict[str, Any]:
+        """What makes two episode records comparable (resume only mixes equal fingerprints)."""
+        keys = ("checkpoint", "mode", "k", "chunk_steps", "max_steps", "seed_start")
+        return {k: getattr(self, k) for k in keys}
+
+
+def execution_record(s: EvalSettings) -> dict[str, Any]:
+    if s.mode == "ensemble":
+        return {"mode": "ensemble", "k": s.k}
+    return {"mode": "chunk", "chunk_steps": s.chunk_steps}
+
+
+def eval_seeds(settings: EvalSettings, train_seeds: set[int]) -> list[int]:
+    """``settings.episodes`` env seeds from ``seed_start`` up, skipping the demos' seeds."""
+    seeds, s = [], settings.seed_start
+    while len(seeds) < settings.episodes:
+        if s not in train_seeds:
+            seeds.append(s)
+        s += 1
+    return seeds
+
+
+def _obs_batch(obs: dict[str, Any], cameras: list[str]) -> dict[str, Any]:
+    import torch
+
+    missing = [c for c in cameras if c not in obs["images"]]
+    if missing:
+        raise KeyError(f"env observation: images: cameras {missing} missing; got {sorted(obs['images'])}")
+    images = np.stack([obs["images"][c] for c in cameras])  # (N, H, W, 3)
+    return {
+        "qpos": torch.as_tensor(np.asarray(obs["qpos"], dtype=np.float32))[None],
+        "images": torch.from_numpy(np.ascontiguousarray(images.transpose(0, 3, 1, 2)))[None],
+    }
+
+
+def run_episode(policy: Any, env: Any, seed: int, spec: RunSpec, settings: EvalSettings, video: Path | None):
+    """One rollout; returns the per-episode record (stages, success, steps, per-step latency)."""
+    import torch
+
+    policy.reset()
+    obs = env.reset(seed)
+    n_steps = env.spec.episode_len // spec.stride
+    if settings.max_steps is not None:
+        n_steps = min(n_steps, settings.max_steps)
+    frames, latency, info, steps = (
+        [],
+        [],
+        {"stages": {s: False for s in env.spec.stages}, "success": False},
+        0,
+    )
+    for _ in range(n_steps):
+        if video is not None:
+            frames.append(tile_frames([obs["images"][c] for c in spec.cameras]))
+        t0 = time.perf_counter()
+        with torch.inference_mode():
+            action = policy.select_action(_obs_batch(obs, spec.cameras))
+        action = np.asarray(torch.as_tensor(action).reshape(-1).cpu(), dtype=np.float64)
+        latency.append((time.perf_counter() - t0) * 1e3)
+        obs, info = env.step(action)
+        steps += 1
+        if info["success"]:  # stages are latched: nothing can change after success
+            break
+    if video is not None:
+        frames.append(tile_frames([obs["images"][c] for c in spec.cameras]))
+        write_mp4(video, frames, fps=spec.policy_hz)
+    return {
+        "seed": seed,
+        "stages": {k: bool(v) for k, v in info["stages"].items()},
+        "success": bool(info["success"]),
+        "steps": steps,
+        "latency_ms": [round(x, 3) for x in latency],
+        "video": None if video is None else str(video.relative_to(video.parent.parent)),
+        "settings": settings.fingerprint(),
+    }
+
+
+def load_policy(checkpoint_dir: Path, settings: EvalSettings) -> Any:
+    """The checkpoint's policy with this evaluation's execution mode, in eval mode on its device."""
+    from act_iace.policy import ExecutionConfig, Policy
+
+    ex = ExecutionConfig(mode=settings.mode, k=settings.k, n_steps=settings.chunk_steps)
+    return Policy.load(checkpoint_dir, map_location=settings.device, execution=ex).eval()
+
+
+def _open_episode_runner(spec: RunSpec, settings: EvalSettings) -> tuple[Any, Any]:
+    import torch
+
+    import sim_envs
+
+    torch.set_num_threads(settings.threads)
+    policy = load_policy(spec.checkpoint_dir(settings.checkpoint), settings)
+    env = sim_envs.make_env(
+        spec.task, image_size=tuple(spec.image_size), cameras=spec.cameras, policy_hz=spec.policy_hz
+    )
+    return policy, env
+
+
+def _close(env: Any) -> None:
+    close = getattr(env, "close", None)
+    if close is not None:
+        close()
+
+
+def _worker(spec: RunSpec, settings: EvalSettings, jobs: Any, results: Any) -> None:
+    try:
+        policy, env = _open_episode_runner(spec, settings)
+        try:
+            while True:
+                job = jobs.get()
+                if job is None:
+                    break
+                seed, video = job
+                results.put(("ok", run_episode(policy, env, seed, spec, settings, video)))
+        finally:
+            _close(env)
+    except BaseException as e:  # report to the parent instead of dying silently
+        results.put(("error", f"{type(e).__name__}: {e}\n{traceback.format_exc()}"))
+
+
+def _read_episodes(path: Path, settings: EvalSettings) -> dict[int, dict[str, Any]]:
+    done: dict[int, dict[str, Any]] = {}
+    if not path.is_file():
+        return done
+    for i, line in enumerate(path.read_text().splitlines(), 1):
+        if not line.strip():
+            continue
+        try:
+            rec = json.loads(line)
+        except json.JSONDecodeError:  # a line cut by a kill: that episode is simply redone
+            continue
+        if rec.get("settings") != settings.fingerprint():
+            raise ValueError(
+                f"{path}: line {i}: settings {rec.get('settings')} differ from {settings.fingerprint()}; "
+                "pass fresh=true to discard the old episodes"
+            )
+        done[int(rec["seed"])] = rec
+    return done
+
+
+def _append(path: Path, rec: dict[str, Any]) -> None:
+    with open(path, "a") as f:
+        f.write(json.dumps(rec) + "\n")
+        f.flush()
+        os.fsync(f.fileno())
+
+
+def _atomic_json(path: Path, data: Any) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(data, indent=1) + "\n")
+    os.replace(tmp, path)
+
+
+def evaluate(run_dir: str | Path, settings: EvalSettings, log: Any = print) -> dict[str, Any]:
+    """Evaluate one run directory; returns (and writes) the ``eval_results.json`` document."""
+    spec = load_run_spec(run_dir)
+    spec.checkpoint_dir(settings.checkpoint)  # fail now, not in a worker
+    out = spec.run_dir / "eval"
+    out.mkdir(exist_ok=True)
+    episodes_file = out / "episodes.jsonl"
+    if settings.fresh and episodes_file.exists():
+        episodes_file.unlink()
+    train_seeds = spec.train_seeds()
+    seeds = eval_seeds(settings, train_seeds or set())
+    done = _read_episodes(episodes_file, settings)
+    todo = [(i, s) for i, s in enumerate(seeds) if s not in done]
+    log(f"eval {spec.run_dir.name}: {len(seeds)} episodes ({len(seeds) - len(todo)} already done), "
+        f"{settings.workers} worker(s), {spec.policy_hz} Hz, {settings.mode}")  # fmt: skip
+    jobs = [
+        (s, out / "videos" / f"episode_{i:03d}_seed{s}.mp4" if i < settings.videos else None) for i, s in todo
+    ]
+    t0 = time.perf_counter()
+    if jobs and settings.workers == 1:
+        policy, env = _open_episode_runner(spec, settings)
+        try:
+            for seed, video in jobs:
+                rec = run_episode(policy, env, seed, spec, settings, video)
+                _append(episodes_file, rec)
+                done[seed] = rec
+                log(f"  seed {seed}: success={rec['success']} stages={rec['stages']} steps={rec['steps']}")
+        finally:
+            _close(env)
+    elif jobs:
+        _run_parallel(spec, settings, jobs, episodes_file, done, log)
+    wall = time.perf_counter() - t0
+    results = summarize(spec, settings, seeds, done, train_seeds)
+    results["wall_s"] = round(wall, 2)
+    results["episodes_per_min"] = round(60 * len(jobs) / wall, 3) if jobs and wall > 0 else None
+    _atomic_json(out / "eval_results.json", results)
+    return results
+
+
+def _run_parallel(spec, settings, jobs, episodes_file, done, log) -> None:
+    ctx = mp.get_context("spawn")  # fork after torch/EGL initialisation is unsafe
+    job_q, res_q = ctx.Queue(), ctx.Queue()
+    for j in jobs:
+        job_q.put(j)
+    n = min(settings.workers, len(jobs))
+    for _ in range(n):
+        job_q.put(None)
+    procs = [ctx.Process(target=_worker, args=(spec, settings, job_q, res_q), daemon=True) for _ in range(n)]
+    for p in procs:
+        p.start()
+    try:
+        remaining = len(jobs)
+        while remaining:
+            try:
+                kind, payload = res_q.get(timeout=5.0)
+            except queue.Empty:
+                if not any(p.is_alive() for p in procs):
+                    raise RuntimeError("eval: all worker processes exited before finishing") from None
+                continue
+            if kind == "error":
+                raise RuntimeError(f"eval worker failed: {payload}")
+            _append(episodes_file, payload)
+            done[payload["seed"]] = payload
+            remaining -= 1
+            log(f"  seed {payload['seed']}: success={payload['success']} steps={payload['steps']}")
+    finally:
+        for p in procs:
+            p.join(timeout=10)
+            if p.is_alive():
+                p.terminate()
+
+
+def summarize(spec: RunSpec, settings: EvalSettings, seeds: list[int], done: dict[int, dict[str, Any]],
+              train_seeds: set[int] | None) -> dict[str, Any]:  # fmt: skip
+    """The ``eval_results.json`` document over ``seeds`` (all of which must be in ``done``)."""
+    recs = [done[s] for s in seeds]
+    stages = list(recs[0]["stages"]) if recs else list(spec.stages)
+    latencies = [x for r in recs for x in r["latency_ms"]]
+    return {
+        "model": spec.model,
+        "task": spec.task,
+        "kind": spec.kind,
+        "seed": spec.seed,
+        "checkpoint": settings.checkpoint,
+        "episodes": len(recs),
+        "stages": stages,
+        "stage_successes": {st: sum(bool(r["stages"][st]) for r in recs) for st in stages},
+        "successes": sum(bool(r["success"]) for r in recs),
+        "eval_seeds": seeds,
+        "train_seeds_checked": train_seeds is not None,
+        "execution": execution_record(settings),
+        "policy_hz": spec.policy_hz,
+        "latency_ms": summarize_ms(latencies),
+        "videos": [r["video"] for r in recs if r.get("video")],
+        "settings": asdict(settings),
+    }

@@ -1,0 +1,112 @@
+"""What evaluation needs to know about a run, read from its ``config.yaml`` and ``run.json``."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+CONTROL_HZ = 50
+
+
+@dataclass
+class RunSpec:
+    run_dir: Path
+    model: str
+    task: str
+    kind: str
+    seed: int
+    cameras: list[str]
+    image_size: list[int]  # (H, W)
+    stride: int
+    stages: list[str] = field(default_factory=list)
+    dataset_dir: Path | None = None
+
+    @property
+    def policy_hz(self) -> int:
+        return CONTROL_HZ // self.stride
+
+    def checkpoint_dir(self, name: str) -> Path:
+        d = self.run_dir / "checkpoints" / name
+        if not (d / "policy.json").is_file():
+            have = sorted(p.parent.name for p in (self.run_dir / "checkpoints").glob("*/policy.json"))
+            raise FileNotFoundError(f"{d}: no checkpoint '{name}' (policy.json missing); this run has {have}")
+        return d
+
+    def train_seeds(self) -> set[int] | None:
+        """Env seeds of the demos the run trained on (episode attrs ``seed``); None if unknown.
+
+        Reads every ``episode_*.hdf5`` in ``task.dataset_dir`` (relative paths resolve against the
+        working directory, as in training) plus any existing file that ``split.json`` names; files
+        without a ``seed`` attribute (e.g. real-robot data) add nothing.
+        """
+        files = (
+            set(self.dataset_dir.glob("episode_*.hdf5"))
+            if self.dataset_dir and self.dataset_dir.is_dir()
+            else set()
+        )
+        try:
+            split = json.loads((self.run_dir / "split.json").read_text())
+        except (OSError, json.JSONDecodeError):
+            split = {}
+        for names in split.values() if isinstance(split, dict) else []:
+            files |= (
+                {Path(n) for n in names if isinstance(n, str) and Path(n).is_file()}
+                if isinstance(names, list)
+                else set()
+            )
+        if not files:
+            return None
+        import h5py
+
+        seeds = set()
+        for f in sorted(files):
+            try:
+                with h5py.File(f, "r") as h:
+                    if "seed" in h.attrs:
+                        seeds.add(int(h.attrs["seed"]))
+            except OSError:
+                continue  # evaluation does not validate datasets; the data layer does
+        return seeds
+
+
+def _get(cfg: dict, dotted: str, source: Path):
+    node = cfg
+    for part in dotted.split("."):
+        if not isinstance(node, dict) or part not in node:
+            raise KeyError(f"{source}: {dotted}: missing")
+        node = node[part]
+    return node
+
+
+def load_run_spec(run_dir: str | Path) -> RunSpec:
+    """Read a run directory's config; a missing key fails with ``<file>: <key>: missing``."""
+    run_dir = Path(run_dir)
+    cfg_file = run_dir / "config.yaml"
+    if not cfg_file.is_file():
+        raise FileNotFoundError(f"{cfg_file}: missing (is {run_dir} a run directory?)")
+    cfg = yaml.safe_load(cfg_file.read_text())
+    if not isinstance(cfg, dict):
+        raise ValueError(f"{cfg_file}: top level: expected a mapping")
+    task = _get(cfg, "task", cfg_file)
+    stride = int(task.get("stride", 1))
+    if stride < 1 or CONTROL_HZ % stride:
+        raise ValueError(f"{cfg_file}: task.stride: must divide {CONTROL_HZ}, got {stride}")
+    size = list(_get(cfg, "task.image_size", cfg_file))
+    if len(size) != 2:
+        raise ValueError(f"{cfg_file}: task.image_size: expected [H, W], got {size}")
+    ds = task.get("dataset_dir")
+    return RunSpec(
+        run_dir=run_dir,
+        model=str(_get(cfg, "model.name", cfg_file)),
+        task=str(_get(cfg, "task.name", cfg_file)),
+        kind=str(task.get("kind", "unknown")),
+        seed=int(_get(cfg, "seed", cfg_file)),
+        cameras=list(_get(cfg, "task.cameras", cfg_file)),
+        image_size=[int(x) for x in size],
+        stride=stride,
+        stages=list(task.get("stages", [])),
+        dataset_dir=None if ds is None else Path(ds),
+    )

@@ -1,0 +1,145 @@
+"""Find and load run directories (docs/interfaces.md, "Run directories") without guessing.
+
+A run directory is any directory holding ``run.json`` or ``eval/eval_results.json``. Broken or
+incomplete runs are reported as problems (one line each), never raised and never patched up.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+RESULT_KEYS = ("model", "task", "seed", "episodes", "stages", "stage_successes", "successes")
+
+
+@dataclass
+class EvalResult:
+    """The parts of ``eval/eval_results.json`` the table needs, validated."""
+
+    model: str
+    task: str
+    kind: str  # "async" | "sync" | "anchor" | "unknown"
+    seed: int
+    checkpoint: str
+    episodes: int
+    stages: list[str]
+    stage_successes: dict[str, int]
+    successes: int
+    raw: dict[str, Any] = field(repr=False, default_factory=dict)
+
+
+@dataclass
+class RunRecord:
+    path: Path
+    run: dict[str, Any] | None = None  # run.json
+    config: dict[str, Any] | None = None  # config.yaml
+    result: EvalResult | None = None  # eval/eval_results.json
+    problems: list[str] = field(default_factory=list)
+
+    @property
+    def status(self) -> str | None:
+        return None if self.run is None else self.run.get("status")
+
+    @property
+    def complete(self) -> bool:
+        """Trained to the end and evaluated: what the experiment grid skips."""
+        return self.status == "complete" and self.result is not None
+
+
+def parse_eval_results(data: Any, source: str) -> EvalResult:
+    """Validate one eval_results.json document; raises ValueError "<source>: <key>: <problem>"."""
+    if not isinstance(data, dict):
+        raise ValueError(f"{source}: top level: expected a JSON object")
+    for key in RESULT_KEYS:
+        if key not in data:
+            raise ValueError(f"{source}: {key}: missing")
+    n = data["episodes"]
+    if not isinstance(n, int) or isinstance(n, bool) or n <= 0:
+        raise ValueError(f"{source}: episodes: expected a positive integer, got {n!r}")
+    stages = data["stages"]
+    if not isinstance(stages, list) or not all(isinstance(s, str) for s in stages):
+        raise ValueError(f"{source}: stages: expected a list of names")
+    counts = data["stage_successes"]
+    if not isinstance(counts, dict) or set(counts) != set(stages):
+        raise ValueError(f"{source}: stage_successes: keys {sorted(counts)} differ from stages {stages}")
+    for name, value in [*counts.items(), ("successes", data["successes"])]:
+        if not isinstance(value, int) or isinstance(value, bool) or not 0 <= value <= n:
+            raise ValueError(f"{source}: {name}: expected an integer count in [0, {n}], got {value!r}")
+    if not isinstance(data["seed"], int):
+        raise ValueError(f"{source}: seed: expected an integer, got {data['seed']!r}")
+    return EvalResult(
+        model=str(data["model"]),
+        task=str(data["task"]),
+        kind=str(data.get("kind", "unknown")),
+        seed=int(data["seed"]),
+        checkpoint=str(data.get("checkpoint", "unknown")),
+        episodes=n,
+        stages=list(stages),
+        stage_successes={k: int(v) for k, v in counts.items()},
+        successes=int(data["successes"]),
+        raw=data,
+    )
+
+
+def _read_json(path: Path, rec: RunRecord) -> Any:
+    try:
+        return json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError) as e:
+        rec.problems.append(f"{path}: unreadable JSON ({e})")
+        return None
+
+
+def load_run(path: str | Path) -> RunRecord:
+    """Load one run directory; every defect lands in ``problems`` instead of raising."""
+    path = Path(path)
+    rec = RunRecord(path=path)
+    run_file, cfg_file, res_file = (
+        path / "run.json",
+        path / "config.yaml",
+        path / "eval" / "eval_results.json",
+    )
+    if run_file.is_file():
+        data = _read_json(run_file, rec)
+        if data is not None and not isinstance(data, dict):
+            rec.problems.append(f"{run_file}: top level: expected a JSON object")
+        elif data is not None:
+            rec.run = data
+    else:
+        rec.problems.append(f"{run_file}: missing")
+    if cfg_file.is_file():
+        try:
+            cfg = yaml.safe_load(cfg_file.read_text())
+            rec.config = cfg if isinstance(cfg, dict) else None
+            if rec.config is None:
+                rec.problems.append(f"{cfg_file}: top level: expected a mapping")
+        except (OSError, yaml.YAMLError) as e:
+            rec.problems.append(f"{cfg_file}: unreadable YAML ({str(e).splitlines()[0]})")
+    if res_file.is_file():
+        data = _read_json(res_file, rec)
+        if data is not None:
+            try:
+                rec.result = parse_eval_results(data, str(res_file))
+            except ValueError as e:
+                rec.problems.append(str(e))
+    if rec.result is not None and rec.run is not None:
+        for key in ("model", "task", "seed"):
+            if key in rec.run and rec.run[key] != getattr(rec.result, key):
+                ours = getattr(rec.result, key)
+                rec.problems.append(f"{res_file}: {key}: {ours!r} disagrees with run.json's {rec.run[key]!r}")
+                rec.result = None
+                break
+    return rec
+
+
+def find_runs(root: str | Path) -> list[RunRecord]:
+    """All run directories under ``root`` (recursively), sorted by path."""
+    root = Path(root)
+    if not root.is_dir():
+        raise FileNotFoundError(f"{root}: not a directory")
+    dirs = {p.parent for p in root.rglob("run.json")}
+    dirs |= {p.parent.parent for p in root.rglob("eval/eval_results.json")}
+    return [load_run(d) for d in sorted(dirs)]

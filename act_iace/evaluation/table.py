@@ -1,0 +1,268 @@
+"""The paper-style results table (Table I): models x (task, stage), async tasks above sync ones.
+
+    python -m act_iace.evaluation.table outputs/ [--format md|latex|csv] [--out FILE] [--checkpoint best]
+
+Cell = mean over training seeds of the per-seed success rate (%), with the Wilson 95% interval of the
+episode counts pooled over seeds. A cell with no evaluated run is shown as missing ("—"), never as 0.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import sys
+from collections import defaultdict
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from act_iace.evaluation.runs import EvalResult, RunRecord, find_runs
+from act_iace.evaluation.stats import CellStats, pool_seeds
+
+MODEL_ORDER = ("act", "iace_single", "iace_split", "noiace_single", "noiace_split")
+TASK_ORDER = (
+    "fold_towel", "handover_bag", "hit_hammer", "handover_can",
+    "open_lid", "open_toolbox", "lift_place_towel", "lift_board",
+    "transfer_cube", "insertion",
+)  # fmt: skip
+KIND_ORDER = ("async", "sync", "anchor", "unknown")
+KIND_TITLES = {"async": "Asynchronous tasks", "sync": "Synchronous tasks", "anchor": "Anchor tasks (ACT sim)"}
+MISSING = "—"
+SUCCESS = "success"  # the extra column when overall success is not simply the last stage
+
+
+@dataclass
+class TaskColumns:
+    task: str
+    kind: str
+    columns: list[str]  # stage names, maybe followed by SUCCESS
+
+
+@dataclass
+class ResultsTable:
+    models: list[str]
+    tasks: list[TaskColumns]
+    cells: dict[tuple[str, str, str], CellStats]  # (model, task, column) -> stats
+    episodes: list[int]  # distinct per-run episode counts
+    seeds: list[int]  # distinct training seeds
+    checkpoints: list[str]
+    problems: list[str] = field(default_factory=list)
+
+    def cell(self, model: str, task: str, column: str) -> CellStats | None:
+        return self.cells.get((model, task, column))
+
+    def caption(self) -> str:
+        def span(values: list[int]) -> str:
+            lo, hi = min(values, default=0), max(values, default=0)
+            return str(lo) if lo == hi else f"{lo}-{hi}"
+
+        return (
+            f"Success rate (%): mean over {len(self.seeds)} training seed(s) "
+            f"({', '.join(map(str, self.seeds))}) of {span(self.episodes)} evaluation episodes each "
+            f"(checkpoint: {', '.join(self.checkpoints) or MISSING}); [95% Wilson interval from the "
+            f"episodes pooled over seeds]. {MISSING} = not evaluated."
+        )
+
+
+def _order(values: Sequence[str], known: Sequence[str]) -> list[str]:
+    rank = {v: i for i, v in enumerate(known)}
+    return sorted(set(values), key=lambda v: (rank.get(v, len(rank)), v))
+
+
+def _count(r: EvalResult, column: str) -> int:
+    return r.successes if column == SUCCESS else r.stage_successes[column]
+
+
+def build_table(records: Sequence[RunRecord | EvalResult], checkpoint: str | None = None) -> ResultsTable:
+    """Group results by (model, task) cell; problems (bad runs, duplicates, stage mismatch) are listed."""
+    problems: list[str] = []
+    results: list[tuple[str, EvalResult]] = []
+    for rec in records:
+        if isinstance(rec, EvalResult):
+            results.append(("(given)", rec))
+            continue
+        problems.extend(rec.problems)
+        if rec.result is None:
+            if rec.status not in (None, "complete"):
+                problems.append(f"{rec.path}: status {rec.status!r}, not evaluated")
+            continue
+        results.append((str(rec.path), rec.result))
+    if checkpoint is not None:
+        results = [(p, r) for p, r in results if r.checkpoint == checkpoint]
+
+    by_key: dict[tuple[str, str, int], list[tuple[str, EvalResult]]] = defaultdict(list)
+    for path, r in results:
+        by_key[(r.model, r.task, r.seed)].append((path, r))
+    kept: list[EvalResult] = []
+    for (model, task, seed), group in sorted(by_key.items()):
+        if len(group) > 1:  # which one is right is not ours to guess
+            paths = ", ".join(p for p, _ in group)
+            problems.append(
+                f"{model}/{task} seed {seed}: {len(group)} evaluated runs ({paths}); all excluded"
+            )
+            continue
+        kept.append(group[0][1])
+
+    stages_of: dict[str, list[str]] = {}
+    kind_of: dict[str, str] = {}
+    usable: list[EvalResult] = []
+    for r in kept:
+        if r.task not in stages_of:
+            stages_of[r.task], kind_of[r.task] = r.stages, r.kind
+        if r.stages != stages_of[r.task] or r.kind != kind_of[r.task]:
+            problems.append(
+                f"{r.model}/{r.task} seed {r.seed}: stages {r.stages} ({r.kind}) differ from "
+                f"{stages_of[r.task]} ({kind_of[r.task]}) of other runs; excluded"
+            )
+            continue
+        usable.append(r)
+
+    tasks: list[TaskColumns] = []
+    for task in _order(stages_of, TASK_ORDER):
+        cols = list(stages_of[task])
+        rs = [r for r in usable if r.task == task]
+        if not cols or any(r.successes != r.stage_successes[cols[-1]] for r in rs):
+            cols.append(SUCCESS)
+        tasks.append(TaskColumns(task, kind_of[task], cols))
+    kind_rank = {k: i for i, k in enumerate(KIND_ORDER)}
+    tasks.sort(key=lambda t: kind_rank.get(t.kind, len(kind_rank)))  # stable: keeps TASK_ORDER within
+
+    cells: dict[tuple[str, str, str], CellStats] = {}
+    grouped: dict[tuple[str, str], list[EvalResult]] = defaultdict(list)
+    for r in usable:
+        grouped[(r.model, r.task)].append(r)
+    for t in tasks:
+        for (model, task), rs in grouped.items():
+            if task == t.task:
+                for col in t.columns:
+                    cells[(model, task, col)] = pool_seeds([(_count(r, col), r.episodes) for r in rs])
+    return ResultsTable(
+        models=_order([r.model for r in usable] + list(MODEL_ORDER), MODEL_ORDER),
+        tasks=tasks,
+        cells=cells,
+        episodes=sorted({r.episodes for r in usable}),
+        seeds=sorted({r.seed for r in usable}),
+        checkpoints=sorted({r.checkpoint for r in usable}),
+        problems=problems,
+    )
+
+
+def format_cell(c: CellStats | None) -> str:
+    if c is None:
+        return MISSING
+    return f"{100 * c.mean:.1f} [{100 * c.lo:.1f}, {100 * c.hi:.1f}]"
+
+
+def _blocks(table: ResultsTable) -> list[tuple[str, list[TaskColumns]]]:
+    out = []
+    for kind in _order([t.kind for t in table.tasks], KIND_ORDER):
+        out.append((KIND_TITLES.get(kind, f"{kind} tasks"), [t for t in table.tasks if t.kind == kind]))
+    return out
+
+
+def to_markdown(table: ResultsTable) -> str:
+    lines = [f"**Table.** {table.caption()}", ""]
+    for title, tasks in _blocks(table):
+        header = ["model"] + [f"{t.task}: {c}" for t in tasks for c in t.columns]
+        lines += [f"*{title}*", "", "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+        for m in table.models:
+            row = [m] + [format_cell(table.cell(m, t.task, c)) for t in tasks for c in t.columns]
+            lines.append("| " + " | ".join(row) + " |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def _tex(s: str) -> str:
+    return s.replace("\\", r"\textbackslash{}").replace("_", r"\_").replace("%", r"\%").replace("&", r"\&")
+
+
+def to_latex(table: ResultsTable) -> str:
+    out = [r"\begin{table*}[t]", r"\centering", rf"\caption{{{_tex(table.caption())}}}"]
+    for title, tasks in _blocks(table):
+        ncol = sum(len(t.columns) for t in tasks)
+        out += [
+            rf"\begin{{tabular}}{{l{'c' * ncol}}}",
+            r"\toprule",
+            rf"\multicolumn{{{ncol + 1}}}{{l}}{{{title}}} \\",
+        ]
+        out.append(
+            " & ".join([""] + [rf"\multicolumn{{{len(t.columns)}}}{{c}}{{{_tex(t.task)}}}" for t in tasks])
+            + r" \\"
+        )
+        out.append(" & ".join(["model"] + [_tex(c) for t in tasks for c in t.columns]) + r" \\")
+        out.append(r"\midrule")
+        for m in table.models:
+            cells = []
+            for t in tasks:
+                for c in t.columns:
+                    s = table.cell(m, t.task, c)
+                    cells.append(
+                        "--"
+                        if s is None
+                        else f"{100 * s.mean:.1f} \\tiny[{100 * s.lo:.0f}, {100 * s.hi:.0f}]"
+                    )
+            out.append(" & ".join([_tex(m)] + cells) + r" \\")
+        out += [r"\bottomrule", r"\end{tabular}", r"\par\medskip"]
+    out.append(r"\end{table*}")
+    return "\n".join(out) + "\n"
+
+
+def to_csv(table: ResultsTable) -> str:
+    """Long format, one row per (model, task, column); empty numbers for missing cells."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(
+        ["kind", "task", "stage", "model", "mean_pct", "lo_pct", "hi_pct", "successes", "episodes", "seeds"]
+    )
+    for t in table.tasks:
+        for c in t.columns:
+            for m in table.models:
+                s = table.cell(m, t.task, c)
+                nums = (
+                    ["", "", "", "", "", ""]
+                    if s is None
+                    else [
+                        f"{100 * s.mean:.2f}",
+                        f"{100 * s.lo:.2f}",
+                        f"{100 * s.hi:.2f}",
+                        s.successes,
+                        s.episodes,
+                        s.seeds,
+                    ]
+                )
+                w.writerow([t.kind, t.task, c, m, *nums])
+    return buf.getvalue()
+
+
+FORMATTERS = {"md": to_markdown, "latex": to_latex, "csv": to_csv}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(
+        prog="python -m act_iace.evaluation.table", description=__doc__.splitlines()[0]
+    )
+    ap.add_argument("outputs", type=Path, help="directory holding run directories (searched recursively)")
+    ap.add_argument("--format", choices=sorted(FORMATTERS), default="md")
+    ap.add_argument("--out", type=Path, default=None, help="write here (atomically) instead of stdout")
+    ap.add_argument("--checkpoint", default=None, help="only results of this checkpoint (best|last)")
+    args = ap.parse_args(argv)
+    if not args.outputs.is_dir():
+        print(f"table: {args.outputs}: not a directory", file=sys.stderr)
+        return 2
+    table = build_table(find_runs(args.outputs), checkpoint=args.checkpoint)
+    for p in table.problems:
+        print(f"warning: {p}", file=sys.stderr)
+    text = FORMATTERS[args.format](table)
+    if args.out is None:
+        sys.stdout.write(text)
+    else:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        tmp = args.out.with_name(args.out.name + ".tmp")
+        tmp.write_text(text)
+        tmp.replace(args.out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

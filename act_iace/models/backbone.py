@@ -1,0 +1,80 @@
+"""ResNet18 image backbone with frozen batch norm and ImageNet normalisation inside.
+
+Weights: an explicit `backbone_weights` path, else torchvision's ImageNet file in the local torch hub
+cache (`torch.hub.get_dir()/checkpoints/resnet18-f37072fd.pth`). Nothing is ever downloaded: when no
+file is found the backbone keeps its random init and a warning says so.
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+from pathlib import Path
+
+import torch
+import torchvision
+from torch import nn
+from torchvision.ops.misc import FrozenBatchNorm2d
+
+from act_iace.models.config import ModelConfig
+
+IMAGENET_MEAN = (0.485, 0.456, 0.406)
+IMAGENET_STD = (0.229, 0.224, 0.225)
+RESNET18_CHANNELS = 512
+
+
+def hub_cache_weights_path() -> Path:
+    """Where torchvision would have cached the ImageNet resnet18 weights (no download)."""
+    url = torchvision.models.ResNet18_Weights.IMAGENET1K_V1.url
+    return Path(torch.hub.get_dir()) / "checkpoints" / os.path.basename(url)
+
+
+def _read_state_dict(path: Path) -> dict[str, torch.Tensor]:
+    if path.suffix == ".safetensors":
+        from safetensors.torch import load_file
+
+        return load_file(str(path))
+    return torch.load(path, map_location="cpu", weights_only=True)
+
+
+class ResNet18Backbone(nn.Module):
+    """(B, 3, H, W) float in [0, 1] -> (B, 512, ceil(H/32), ceil(W/32)) layer4 features."""
+
+    num_channels = RESNET18_CHANNELS
+
+    def __init__(self, cfg: ModelConfig, load_pretrained: bool = True) -> None:
+        super().__init__()
+        net = torchvision.models.resnet18(weights=None, norm_layer=FrozenBatchNorm2d)
+        self.pretrained_loaded = False
+        if cfg.pretrained_backbone and load_pretrained:
+            self.pretrained_loaded = self._load_pretrained(net, cfg.backbone_weights)
+        self.body = nn.Sequential(
+            net.conv1, net.bn1, net.relu, net.maxpool, net.layer1, net.layer2, net.layer3, net.layer4
+        )
+        # Constants, not weights: kept out of the checkpoint so it carries only learned state.
+        self.register_buffer("mean", torch.tensor(IMAGENET_MEAN).view(1, 3, 1, 1), persistent=False)
+        self.register_buffer("std", torch.tensor(IMAGENET_STD).view(1, 3, 1, 1), persistent=False)
+        if cfg.freeze_backbone:
+            self.body.requires_grad_(False)
+
+    @staticmethod
+    def _load_pretrained(net: nn.Module, explicit: str | None) -> bool:
+        path = Path(explicit) if explicit else hub_cache_weights_path()
+        if explicit and not path.is_file():
+            raise FileNotFoundError(f"ModelConfig.backbone_weights: no such file {path}")
+        if not path.is_file():
+            warnings.warn(
+                f"resnet18 ImageNet weights not found at {path} (no download is attempted); "
+                "the backbone starts from random init. Set pretrained_backbone=false to silence this.",
+                stacklevel=3,
+            )
+            return False
+        state = {k: v for k, v in _read_state_dict(path).items() if not k.startswith("fc.")}
+        missing, unexpected = net.load_state_dict(state, strict=False)
+        missing = [k for k in missing if not k.startswith("fc.")]
+        if missing or unexpected:
+            raise ValueError(f"{path}: not a resnet18 state dict (missing {missing[:3]}, unexpected {unexpected[:3]})")
+        return True
+
+    def forward(self, images: torch.Tensor) -> torch.Tensor:
+        return self.body((images - self.mean) / self.std)

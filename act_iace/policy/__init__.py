@@ -1,0 +1,13 @@
+"""Policy = zoo model + normalisation + execution (temporal ensembling / chunking) + save/load."""
+
+from act_iace.policy.policy import CONFIG_FILE, WEIGHTS_FILE, ExecutionConfig, Policy
+from act_iace.policy.temporal_ensemble import TemporalEnsembler, offline_temporal_ensemble
+
+__all__ = [
+    "CONFIG_FILE",
+    "WEIGHTS_FILE",
+    "ExecutionConfig",
+    "Policy",
+    "TemporalEnsembler",
+    "offline_temporal_ensemble",
+]

@@ -1,0 +1,206 @@
+"""`Policy`: a zoo model plus its normalisation and execution mode; the unit that is saved and loaded.
+
+Raw units in, raw units out: `compute_loss` takes dataset batches, `predict_chunk`/`select_action` take
+observations (qpos in joint units, uint8 images). Checkpoints are `policy.safetensors` (weights) plus
+`policy.json` (model config, norm stats, execution config); loading never unpickles anything.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from safetensors.torch import load_file, save_file
+from torch import nn
+
+from act_iace.data.normalize import NormStats
+from act_iace.models import ModelConfig, build_model, gaussian_kl, masked_l1
+from act_iace.policy.temporal_ensemble import TemporalEnsembler
+
+WEIGHTS_FILE = "policy.safetensors"
+CONFIG_FILE = "policy.json"
+FORMAT_VERSION = 1
+NORM_FIELDS = ("qpos_mean", "qpos_std", "action_mean", "action_std")
+
+
+@dataclass
+class ExecutionConfig:
+    """How `select_action` turns chunks into one action per control step.
+
+    mode "ensemble": query every step, temporal ensembling with weights exp(-k * i), i = 0 oldest.
+    mode "chunk": query every `n_steps` steps (default chunk_size) and play the chunk open loop.
+    """
+
+    mode: str = "ensemble"
+    k: float = 0.01
+    n_steps: int | None = None
+
+    def __post_init__(self) -> None:
+        if self.mode not in ("ensemble", "chunk"):
+            raise ValueError(f"ExecutionConfig.mode: unknown {self.mode!r}; known: ensemble, chunk")
+        if self.n_steps is not None and self.n_steps < 1:
+            raise ValueError(f"ExecutionConfig.n_steps: must be >= 1, got {self.n_steps}")
+
+
+def _as_tensor(x: Any, device: torch.device) -> torch.Tensor:
+    return torch.as_tensor(np.asarray(x) if not isinstance(x, torch.Tensor) else x, device=device)
+
+
+def _atomic_write(path: Path, write) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    write(tmp)
+    os.replace(tmp, path)
+
+
+class Policy(nn.Module):
+    def __init__(
+        self,
+        model_cfg: ModelConfig,
+        norm_stats: NormStats,
+        execution: ExecutionConfig | None = None,
+        load_pretrained: bool = True,
+    ) -> None:
+        super().__init__()
+        self.model_cfg = model_cfg
+        self.norm_stats = norm_stats
+        self.execution = execution or ExecutionConfig()
+        n = self.execution.n_steps
+        if n is not None and n > model_cfg.chunk_size:
+            raise ValueError(f"ExecutionConfig.n_steps: {n} exceeds chunk_size={model_cfg.chunk_size}")
+        self.model = build_model(model_cfg, load_pretrained=load_pretrained)
+        for name in NORM_FIELDS:
+            value = torch.as_tensor(np.asarray(getattr(norm_stats, name), dtype=np.float32))
+            if value.shape != (model_cfg.state_dim,):
+                raise ValueError(f"NormStats.{name}: shape {tuple(value.shape)}, expected ({model_cfg.state_dim},)")
+            # Non-persistent: policy.json is the single source of the statistics.
+            self.register_buffer(name, value, persistent=False)
+        self.ensembler = TemporalEnsembler(model_cfg.chunk_size, model_cfg.state_dim, self.execution.k)
+        self._step = 0
+        self._chunk: torch.Tensor | None = None
+
+    @property
+    def device(self) -> torch.device:
+        return self.qpos_mean.device
+
+    # ---- normalisation -------------------------------------------------------------------------
+    def normalize_qpos(self, qpos: torch.Tensor) -> torch.Tensor:
+        return (qpos - self.qpos_mean) / self.qpos_std
+
+    def normalize_action(self, action: torch.Tensor) -> torch.Tensor:
+        return (action - self.action_mean) / self.action_std
+
+    def unnormalize_action(self, action: torch.Tensor) -> torch.Tensor:
+        return action * self.action_std + self.action_mean
+
+    @staticmethod
+    def _images_to_float(images: torch.Tensor) -> torch.Tensor:
+        return images.float() / 255.0 if images.dtype == torch.uint8 else images.float()
+
+    def _model_inputs(self, data: dict[str, Any]) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+        qpos = self.normalize_qpos(_as_tensor(data["qpos"], self.device).float())
+        if data.get("features") is not None:
+            return qpos, {"features": _as_tensor(data["features"], self.device).float()}
+        return qpos, {"images": self._images_to_float(_as_tensor(data["images"], self.device))}
+
+    # ---- training -------------------------------------------------------------------------------
+    def compute_loss(self, batch: dict[str, Any]) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+        """Batch as ChunkDataset emits it (raw units, uint8 images or cached `features`).
+
+        Returns (loss, parts) with parts {"l1", "kl", "loss"} as detached 0-d tensors.
+        """
+        qpos, vis = self._model_inputs(batch)
+        action = self.normalize_action(_as_tensor(batch["action"], self.device).float())
+        is_pad = batch.get("is_pad")
+        is_pad = None if is_pad is None else _as_tensor(is_pad, self.device).bool()
+        out = self.model(qpos, actions=action, is_pad=is_pad, **vis)
+        l1 = masked_l1(out.actions, action, is_pad)
+        kl = gaussian_kl(out.mu, out.logvar) if out.mu is not None else l1.new_zeros(())
+        loss = l1 + self.model_cfg.kl_weight * kl
+        return loss, {"l1": l1.detach(), "kl": kl.detach(), "loss": loss.detach()}
+
+    # ---- inference ------------------------------------------------------------------------------
+    @torch.no_grad()
+    def predict_chunk(self, obs: dict[str, Any]) -> torch.Tensor:
+        """obs {"qpos": (B, D) raw, "images": (B, N, 3, H, W) uint8} (batch dim optional) -> (B, K, D) raw.
+
+        Runs in eval mode (z = 0, no dropout) and restores the previous mode.
+        """
+        qpos, vis = self._model_inputs(obs)
+        if qpos.ndim == 1:
+            qpos = qpos.unsqueeze(0)
+            vis = {k: v.unsqueeze(0) for k, v in vis.items()}
+        was_training = self.training
+        self.eval()
+        try:
+            out = self.model(qpos, **vis)
+        finally:
+            self.train(was_training)
+        return self.unnormalize_action(out.actions)
+
+    def select_action(self, obs: dict[str, Any]) -> np.ndarray:
+        """One observation (batch of 1) -> the action (D,) float32 to execute now, in raw units."""
+        ex = self.execution
+        if ex.mode == "ensemble":
+            self.ensembler.add(self.predict_chunk(obs)[0])
+            action = self.ensembler.pop()
+        else:
+            n = ex.n_steps or self.model_cfg.chunk_size
+            if self._step % n == 0:
+                self._chunk = self.predict_chunk(obs)[0]
+            action = self._chunk[self._step % n]
+        self._step += 1
+        return action.float().cpu().numpy()
+
+    def reset(self) -> None:
+        """Forget the execution state; call at every episode start."""
+        self.ensembler.reset()
+        self._step = 0
+        self._chunk = None
+
+    # ---- checkpoints ----------------------------------------------------------------------------
+    def save(self, directory: str | os.PathLike) -> Path:
+        directory = Path(directory)
+        directory.mkdir(parents=True, exist_ok=True)
+        state = {k: v.detach().contiguous().cpu() for k, v in self.model.state_dict().items()}
+        _atomic_write(directory / WEIGHTS_FILE, lambda p: save_file(state, str(p), metadata={"format": "pt"}))
+        meta = {
+            "format_version": FORMAT_VERSION,
+            "model": self.model_cfg.to_dict(),
+            "norm_stats": self.norm_stats.to_dict(),
+            "execution": dataclasses.asdict(self.execution),
+        }
+        _atomic_write(directory / CONFIG_FILE, lambda p: p.write_text(json.dumps(meta, indent=2) + "\n"))
+        return directory
+
+    @classmethod
+    def load(
+        cls, directory: str | os.PathLike, map_location: str | torch.device = "cpu",
+        execution: ExecutionConfig | None = None,
+    ) -> Policy:
+        """Rebuild from `save`; `execution` overrides the saved execution config."""
+        directory = Path(directory)
+        meta_path, weights_path = directory / CONFIG_FILE, directory / WEIGHTS_FILE
+        for path in (meta_path, weights_path):
+            if not path.is_file():
+                raise FileNotFoundError(f"{path}: missing (not a policy checkpoint directory)")
+        try:
+            meta = json.loads(meta_path.read_text())
+        except json.JSONDecodeError as e:
+            raise ValueError(f"{meta_path}: not valid JSON ({e})") from None
+        for key in ("model", "norm_stats", "execution"):
+            if key not in meta:
+                raise ValueError(f"{meta_path}: {key}: missing")
+        cfg = ModelConfig.from_dict(meta["model"])
+        try:
+            stats = NormStats.from_dict(meta["norm_stats"])
+        except ValueError as e:
+            raise ValueError(f"{meta_path}: norm_stats: {e}") from None
+        policy = cls(cfg, stats, execution or ExecutionConfig(**meta["execution"]), load_pretrained=False)
+        policy.model.load_state_dict(load_file(str(weights_path)), strict=True)
+        return policy.to(map_location)

@@ -1,0 +1,45 @@
+"""The data layer, configured from a `RunConfig`: datasets, normalisation stats, split, raw frames."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from act_iace.data.cache import DEFAULT_MEMORY_BUDGET
+from act_iace.data.dataset import ChunkDataset, build_datasets
+from act_iace.data.normalize import NormStats
+from act_iace.data.split import Split
+from act_iace.training.run_config import RunConfig
+
+
+@dataclass
+class TrainData:
+    train: ChunkDataset
+    val: ChunkDataset
+    norm_stats: NormStats
+    split: Split
+    frames: np.ndarray  # (F, N_cam, H, W, 3) uint8, indexed by a sample's `frame`
+
+
+def build_data(cfg: RunConfig, resume_root: Path | None = None) -> TrainData:
+    """Episodes of `task.dataset_dir` -> cache -> split (reused from `resume_root/split.json`) -> datasets."""
+    task, train = cfg.task, cfg.train
+    split = None
+    if resume_root is not None and (Path(resume_root) / "split.json").exists():
+        split = Split.load(Path(resume_root) / "split.json")
+    budget = DEFAULT_MEMORY_BUDGET if train.max_cache_gb is None else int(train.max_cache_gb * 1024**3)
+    bundle = build_datasets(
+        task.dataset_dir,
+        task.cameras,
+        tuple(task.image_size),
+        cfg.model.chunk_size,
+        stride=task.stride,
+        val_fraction=train.val_fraction,
+        seed=cfg.seed,
+        state_dim=task.state_dim,
+        split=split,
+        memory_budget_bytes=budget,
+    )
+    return TrainData(bundle.train, bundle.val, bundle.norm_stats, bundle.split, bundle.cache.images)

@@ -1,0 +1,76 @@
+"""AdamW with a separate backbone learning rate (as ACT), and a step-wise learning-rate schedule.
+
+The `optim:` block of `conf/model/<name>.yaml` gives lr / lr_backbone / weight_decay; a training profile
+may override each (`train.lr`, ...). Schedules are LambdaLR factors so their state is plain numbers.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import torch
+from torch import nn
+
+from act_iace.config import TrainConfig
+
+
+@dataclass(frozen=True)
+class OptimConfig:
+    lr: float = 1e-5
+    lr_backbone: float = 1e-5
+    weight_decay: float = 1e-4
+    betas: tuple[float, float] = (0.9, 0.999)
+
+    @classmethod
+    def from_sections(cls, optim: dict[str, Any] | None, train: TrainConfig) -> OptimConfig:
+        """Merge the model's `optim:` block with the profile's overrides; unknown keys fail."""
+        values = dict(optim or {})
+        known = {"lr", "lr_backbone", "weight_decay", "betas"}
+        unknown = sorted(set(values) - known)
+        if unknown:
+            raise ValueError(f"model.optim.{unknown[0]}: unknown key; known keys: {', '.join(sorted(known))}")
+        for key in ("lr", "lr_backbone", "weight_decay"):
+            override = getattr(train, key)
+            if override is not None:
+                values[key] = override
+        if "betas" in values:
+            values["betas"] = tuple(values["betas"])
+        cfg = cls(**values)
+        if cfg.lr <= 0 or cfg.lr_backbone < 0 or cfg.weight_decay < 0:
+            raise ValueError(f"model.optim: lr must be > 0, lr_backbone and weight_decay >= 0, got {cfg}")
+        return cfg
+
+
+def build_optimizer(module: nn.Module, cfg: OptimConfig) -> torch.optim.AdamW:
+    """Two parameter groups: everything under a `backbone` module, and the rest. Frozen params excluded."""
+    backbone, rest = [], []
+    for name, p in module.named_parameters():
+        if not p.requires_grad:
+            continue
+        (backbone if "backbone" in name.split(".") else rest).append(p)
+    groups = [{"params": rest, "lr": cfg.lr}]
+    if backbone:
+        groups.append({"params": backbone, "lr": cfg.lr_backbone})
+    return torch.optim.AdamW(groups, lr=cfg.lr, betas=cfg.betas, weight_decay=cfg.weight_decay)
+
+
+class WarmupCosine:
+    """Factor for LambdaLR: linear warmup over `warmup` steps, then cosine to 0 at `total` (or constant)."""
+
+    def __init__(self, kind: str, warmup: int, total: int) -> None:
+        self.kind, self.warmup, self.total = kind, warmup, max(total, 1)
+
+    def __call__(self, step: int) -> float:
+        if self.warmup and step < self.warmup:
+            return (step + 1) / self.warmup
+        if self.kind == "constant":
+            return 1.0
+        progress = min(1.0, (step - self.warmup) / max(1, self.total - self.warmup))
+        return 0.5 * (1.0 + math.cos(math.pi * progress))
+
+
+def build_scheduler(optimizer: torch.optim.Optimizer, train: TrainConfig, total_steps: int):
+    factor = WarmupCosine(train.scheduler, train.warmup_steps, total_steps)
+    return torch.optim.lr_scheduler.LambdaLR(optimizer, lr_lambda=factor)

@@ -1,0 +1,76 @@
+"""`run(cfg, run_dir)`: the whole training job, with the run directory kept truthful at every exit."""
+
+from __future__ import annotations
+
+import socket
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from omegaconf import OmegaConf
+
+from act_iace.training.distributed import init_distributed, shutdown_distributed
+from act_iace.training.hooks import CheckpointHook
+from act_iace.training.run_config import RunConfig
+from act_iace.training.run_dir import RunDir, atomic_write_text
+from act_iace.training.trainer import Trainer
+
+
+def _finite_or_none(value: float) -> float | None:
+    return value if value == value and abs(value) != float("inf") else None
+
+
+def run(cfg: RunConfig, run_dir: str | Path, hooks: Sequence[CheckpointHook] = ()) -> dict[str, Any]:
+    """Train `cfg` into `run_dir` (continuing from `run_dir/checkpoints/last` when `cfg.resume`).
+
+    Writes config.yaml, norm_stats.json, split.json, run.json (running -> complete | failed),
+    metrics.jsonl, tb/ and checkpoints/{last,best}. Returns a summary dict; re-raises any failure after
+    recording it in run.json.
+    """
+    rd = RunDir(run_dir)
+    ctx = init_distributed(cfg.train.device)
+    info = {
+        "model": cfg.model.name,
+        "task": cfg.task.name,
+        "kind": cfg.task.kind,
+        "stages": list(cfg.task.stages),
+        "seed": cfg.seed,
+        "profile": cfg.train.profile,
+        "world_size": ctx.world_size,
+        "device": str(ctx.device),
+        "host": socket.gethostname(),
+    }
+    try:
+        if ctx.is_main:
+            rd.root.mkdir(parents=True, exist_ok=True)
+            if not cfg.resume:
+                saved = {**cfg.resolved, "resume": None}
+                atomic_write_text(rd.root / "config.yaml", OmegaConf.to_yaml(OmegaConf.create(saved)))
+                info["started"] = time.strftime("%Y-%m-%dT%H:%M:%S%z")
+            rd.write_run_json("running", **info)
+        trainer = Trainer(cfg, rd, ctx, hooks)
+        if ctx.is_main:
+            if cfg.resume:
+                rd.truncate_metrics(trainer.progress.step)
+            atomic_write_text(rd.root / "norm_stats.json", trainer.data.norm_stats.to_json() + "\n")
+            trainer.data.split.save(rd.root / "split.json")
+            rd.write_run_json("running", step=trainer.progress.step, total_steps=trainer.total_steps)
+        summary = trainer.fit()
+        if ctx.is_main:
+            rd.write_run_json(
+                "complete",
+                step=summary["step"],
+                epoch=summary["epoch"],
+                best_step=summary["best_step"],
+                best_val_loss=_finite_or_none(summary["best_val_loss"]),
+                error=None,
+            )
+        return summary
+    except BaseException as err:
+        if ctx.is_main:
+            message = f"{type(err).__name__}: {err}".splitlines()[0] if str(err) else type(err).__name__
+            rd.write_run_json("failed", error=message)
+        raise
+    finally:
+        shutdown_distributed()

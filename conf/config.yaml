@@ -1,0 +1,22 @@
+# Top-level config: `python train.py model=<name> task=<name> train=<profile> [key=value ...]`.
+# One name is the YAML file, the registry key and the run-directory tag (STYLE rule 1).
+defaults:
+  - model: act
+  - task: transfer_cube
+  - train: cpu
+  - eval: default
+  - _self_
+
+seed: 0
+# Path of an existing run directory to continue from its checkpoints/last (its saved config.yaml wins).
+resume: null
+
+hydra:
+  run:
+    # A resumed run keeps writing into its own directory.
+    dir: ${first_set:${resume},outputs/${now:%Y-%m-%d}/${now:%H-%M-%S}_${model.name}_${task.name}_s${seed}}
+  sweep:
+    dir: outputs/${now:%Y-%m-%d}/${now:%H-%M-%S}_multirun
+    subdir: ${model.name}_${task.name}_s${seed}
+  job:
+    chdir: false

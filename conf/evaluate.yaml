@@ -1,0 +1,27 @@
+# eval.py's top config: `python eval.py run_dir=<run> [episodes=25 mode=chunked workers=1 ...]`.
+# `eval=<profile>` picks conf/eval/<profile>.yaml; the top-level keys below default to the profile's
+# values and can be overridden one by one (`episodes=5`).
+defaults:
+  - eval: default
+  - _self_
+
+run_dir: ???
+episodes: ${eval.episodes}
+mode: ${eval.mode}
+k: ${eval.k}
+chunk_steps: ${eval.chunk_steps}
+workers: ${eval.workers}
+threads: ${eval.threads}
+videos: ${eval.videos}
+checkpoint: ${eval.checkpoint}
+seed_start: ${eval.seed_start}
+device: ${eval.device}
+max_steps: null  # cap on policy steps per episode (smoke tests); null = the task's episode length
+fresh: false     # true: discard eval/episodes.jsonl of an earlier evaluation instead of resuming it
+
+hydra:
+  run:
+    dir: ${run_dir}/eval
+  output_subdir: null
+  job:
+    chdir: false

@@ -1,0 +1,21 @@
+# `python record.py task=<name> [key=value ...]`: scripted demonstrations -> 50 Hz ALOHA HDF5 episodes.
+# Keys are the fields of sim_envs.recorder.RecordConfig.
+task: transfer_cube
+num_episodes: 50
+out_dir: data/${task}
+image_size: [480, 640]   # (H, W)
+cameras: null            # null: cam_high, cam_low, cam_left_wrist, cam_right_wrist
+compress: true           # JPEG rows (ALOHA 2 layout)
+jpeg_quality: 90
+workers: 2
+seed_start: 0
+demo_noise: 0.5          # 0 = deterministic demonstrations
+max_retries: 3           # a failed demo retries with seed + k * num_episodes, then is kept with success=False
+episode_len: null        # null: the task's own
+
+hydra:
+  run:
+    dir: .
+  output_subdir: null
+  job:
+    chdir: false

@@ -1,0 +1,38 @@
+# @package _global_
+# Learns something useful on a 2-core CPU in about an hour: small images, three cameras (both wrist
+# cameras, which the IACE models need, plus the top camera), a smaller transformer, and a frozen
+# ResNet18 whose features are computed once per frame and cached (a deviation from the paper's
+# end-to-end training, see docs/training.md).
+model:
+  hidden_dim: 256
+  dim_feedforward: 1024
+  enc_layers: 4
+  local_enc_layers: 2
+  iace_layers: 2
+  dec_layers: 1
+  chunk_size: 50
+  freeze_backbone: true
+  optim:
+    lr: 1.0e-4
+task:
+  cameras: [cam_high, cam_left_wrist, cam_right_wrist]
+  image_size: [96, 128]
+train:
+  profile: cpu
+  batch_size: 16
+  epochs: 40
+  max_steps: 6000
+  val_fraction: 0.2
+  val_every_steps: 0
+  val_max_batches: 20
+  ckpt_every_steps: 500
+  log_every_steps: 20
+  num_workers: 0
+  scheduler: cosine
+  warmup_steps: 100
+  grad_clip: 10.0
+  device: cpu
+  amp: false
+  compile: false
+  feature_cache: true
+  feature_cache_dtype: float16

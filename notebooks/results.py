@@ -1,0 +1,64 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3 (ipykernel)
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # Results: success rates per model, task and stage
+#
+# Reads run directories (`run.json`, `config.yaml`, `eval/eval_results.json`) under `OUTPUTS` with the
+# tested loader in `act_iace.evaluation`; this notebook only calls library functions. Set the
+# environment variable `ACT_IACE_OUTPUTS` to point it elsewhere (the test suite does).
+
+# %%
+import os
+from pathlib import Path
+
+from IPython.display import Markdown, display
+
+from act_iace.evaluation.attention import attention_for_run, pick_attention_run
+from act_iace.evaluation.plots import attention_figure, success_bars
+from act_iace.evaluation.runs import find_runs
+from act_iace.evaluation.table import build_table, to_markdown
+
+OUTPUTS = Path(os.environ.get("ACT_IACE_OUTPUTS", "outputs"))
+runs = find_runs(OUTPUTS)
+print(f"{len(runs)} run directories under {OUTPUTS}; {sum(r.complete for r in runs)} trained and evaluated")
+
+# %% [markdown]
+# ## Table I: mean over seeds [Wilson 95% interval from pooled episodes]
+
+# %%
+table = build_table(runs)
+for problem in table.problems:
+    print("warning:", problem)
+display(Markdown(to_markdown(table)))
+
+# %% [markdown]
+# ## Success per task (last stage), error bars = Wilson 95% interval
+
+# %%
+if table.tasks:
+    axes = success_bars(table)
+
+# %% [markdown]
+# ## IACE attention between the two arms' tokens
+#
+# Head-averaged self-attention of the last IACE layer for the first observation of an evaluation
+# episode (seed 100000), and the attention mass each segment's queries put on each segment's keys.
+
+# %%
+checkpoint = pick_attention_run(runs)
+if checkpoint is None:
+    print("no iace_* run with a checkpoint under", OUTPUTS)
+else:
+    attention = attention_for_run(checkpoint, seed=100000)
+    fig = attention_figure(attention)

@@ -1,0 +1,25 @@
+"""Record scripted demonstrations: `python record.py task=<name> num_episodes=50 out_dir=... workers=2`.
+
+Thin Hydra entry point over `sim_envs.recorder.record_episodes` (see conf/record.yaml for every key).
+"""
+
+from __future__ import annotations
+
+import json
+
+import hydra
+from omegaconf import DictConfig, OmegaConf
+
+
+@hydra.main(config_path="conf", config_name="record", version_base="1.3")
+def main(cfg: DictConfig) -> None:
+    from sim_envs.recorder import RecordConfig, record_episodes
+
+    fields = OmegaConf.to_container(cfg, resolve=True)
+    fields.pop("hydra", None)
+    summary = record_episodes(RecordConfig(**fields))
+    print(json.dumps({k: v for k, v in summary.items() if k not in ("episodes", "config")}))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,35 @@
+"""The results notebook executes on fixture runs (real tiny checkpoint + synthetic eval results)."""
+
+from pathlib import Path
+
+import nbformat
+import pytest
+from nbclient import NotebookClient
+
+from act_iace.evaluation.rollout import EvalSettings, evaluate
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.mark.slow
+def test_results_notebook_runs(tmp_path, monkeypatch, make_run, make_policy_run):
+    outputs = tmp_path / "outputs"
+    run = make_policy_run(outputs)
+    evaluate(run, EvalSettings(episodes=1, max_steps=3, workers=1, videos=0), log=lambda *_: None)
+    make_run(outputs, "act", "handover_can", 0, {"grasp": 20, "handover": 15, "place": 10})
+    make_run(outputs, "act", "lift_board", 1, {"grasp": 3, "lift": 1}, kind="sync", episodes=5)
+    monkeypatch.setenv("ACT_IACE_OUTPUTS", str(outputs))
+    nb = nbformat.read(ROOT / "notebooks" / "results.ipynb", as_version=4)
+    NotebookClient(
+        nb, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(ROOT)}}
+    ).execute()
+    text = "\n".join(
+        o.get("text", "") + str(o.get("data", {}).get("text/markdown", ""))
+        for c in nb.cells if c.cell_type == "code" for o in c.outputs
+    )  # fmt: skip
+    assert "3 run directories" in text
+    assert "| act | 80.0 [" in text  # handover_can grasp 20/25
+    images = [
+        o for c in nb.cells if c.cell_type == "code" for o in c.outputs if "image/png" in o.get("data", {})
+    ]
+    assert len(images) == 2  # the bar chart and the attention picture

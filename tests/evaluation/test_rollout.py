@@ -1,0 +1,74 @@
+"""Evaluation end to end: a real tiny policy checkpoint rolled out in the real MuJoCo env."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import imageio.v2 as imageio
+import pytest
+
+from act_iace.evaluation.rollout import EvalSettings, evaluate
+from act_iace.evaluation.runs import load_run
+from act_iace.evaluation.table import build_table, to_markdown
+
+SHORT = dict(max_steps=5, workers=1, videos=1, threads=1)
+
+
+def _lines(run: Path) -> list[dict]:
+    return [json.loads(x) for x in (run / "eval" / "episodes.jsonl").read_text().splitlines()]
+
+
+def test_ensemble_eval_writes_results_video_and_resumes(policy_run):
+    res = evaluate(policy_run, EvalSettings(episodes=2, **SHORT), log=lambda *_: None)
+    on_disk = json.loads((policy_run / "eval" / "eval_results.json").read_text())
+    assert on_disk["eval_seeds"] == [100000, 100001] == res["eval_seeds"]
+    assert on_disk["stages"] == ["grasp", "handover", "place"] and on_disk["episodes"] == 2
+    assert on_disk["execution"] == {"mode": "ensemble", "k": 0.01} and on_disk["policy_hz"] == 25
+    recs = _lines(policy_run)
+    assert [r["seed"] for r in recs] == [100000, 100001]
+    assert all(r["steps"] == 5 and len(r["latency_ms"]) == 5 for r in recs)
+    assert on_disk["latency_ms"]["n"] == 10 and on_disk["latency_ms"]["mean"] > 0
+    video = policy_run / "eval" / recs[0]["video"]
+    frames = imageio.mimread(video)
+    assert len(frames) == 6 and frames[0].shape == (48, 64, 3)  # 3 cameras of 24x32 tiled 2x2
+    assert recs[1]["video"] is None
+    assert load_run(policy_run).complete  # what the grid skips, and what the table reads
+    assert "iace_split" in to_markdown(build_table([load_run(policy_run)]))
+
+    # Resume: an interrupted eval keeps finished episodes and only runs the rest.
+    (policy_run / "eval" / "episodes.jsonl").write_text(json.dumps(recs[0]) + "\n")
+    res = evaluate(policy_run, EvalSettings(episodes=3, **SHORT), log=lambda *_: None)
+    again = _lines(policy_run)
+    assert [r["seed"] for r in again] == [100000, 100001, 100002]
+    assert again[0] == recs[0]  # not rerun
+    assert res["episodes"] == 3
+
+
+def test_chunk_mode_and_same_seed_same_episode(policy_run):
+    s = EvalSettings(episodes=1, mode="chunk", chunk_steps=2, fresh=True, **{**SHORT, "videos": 0})
+    a = evaluate(policy_run, s, log=lambda *_: None)
+    first = _lines(policy_run)[0]
+    b = evaluate(policy_run, s, log=lambda *_: None)
+    assert a["execution"] == {"mode": "chunk", "chunk_steps": 2}
+    assert _lines(policy_run)[0]["stages"] == first["stages"] and b["successes"] == a["successes"]
+
+
+def test_missing_checkpoint_is_one_clear_error(policy_run):
+    import shutil
+
+    shutil.rmtree(policy_run / "checkpoints" / "best")
+    with pytest.raises(FileNotFoundError, match="no checkpoint 'best'.*'last'"):
+        evaluate(policy_run, EvalSettings(episodes=1, **SHORT))
+
+
+@pytest.mark.slow
+def test_eval_py_two_workers(policy_run):
+    root = Path(__file__).resolve().parents[2]
+    cmd = [sys.executable, "eval.py", f"run_dir={policy_run}", "episodes=3", "workers=2", "max_steps=4",
+           "videos=0", "mode=chunk"]  # fmt: skip
+    out = subprocess.run(cmd, cwd=root, capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr[-2000:]
+    res = json.loads((policy_run / "eval" / "eval_results.json").read_text())
+    assert res["episodes"] == 3 and res["settings"]["workers"] == 2
+    assert sorted(r["seed"] for r in _lines(policy_run)) == [100000, 100001, 100002]

@@ -1,0 +1,117 @@
+import json
+
+import pytest
+
+from act_iace.evaluation.runs import find_runs, load_run
+from act_iace.evaluation.stats import wilson_interval
+from act_iace.evaluation.table import MISSING, SUCCESS, build_table, main, to_csv, to_latex, to_markdown
+
+FT = ("fold", "pick", "place")
+
+
+@pytest.fixture
+def outputs(tmp_path, make_run):
+    write_run = make_run
+    # iace_split on fold_towel, seeds 0 and 1 with different episode counts
+    write_run(tmp_path, "iace_split", "fold_towel", 0, {"fold": 24, "pick": 23, "place": 22})
+    write_run(tmp_path, "iace_split", "fold_towel", 1, {"fold": 10, "pick": 8, "place": 5}, episodes=10)
+    write_run(tmp_path, "act", "fold_towel", 0, {"fold": 25, "pick": 23, "place": 22})
+    write_run(tmp_path, "act", "lift_board", 0, {"grasp": 20, "lift": 0}, kind="sync")
+    write_run(
+        tmp_path, "act", "transfer_cube", 0, {"lifted": 9, "transferred": 4}, episodes=10, kind="anchor"
+    )
+    write_run(tmp_path, "noiace_split", "fold_towel", 0, None, status="failed")  # no results
+    write_run(tmp_path, "iace_single", "handover_can", 2, {"grasp": 3, "handover": 2, "place": 1}, episodes=4)
+    return tmp_path
+
+
+def test_cells_mean_interval_and_missing(outputs):
+    t = build_table(find_runs(outputs))
+    assert t.models == ["act", "iace_single", "iace_split", "noiace_single", "noiace_split"]
+    assert [x.task for x in t.tasks] == ["fold_towel", "handover_can", "lift_board", "transfer_cube"]
+    assert [x.kind for x in t.tasks] == ["async", "async", "sync", "anchor"]
+    c = t.cell("iace_split", "fold_towel", "place")
+    # mean of 22/25 = 0.88 and 5/10 = 0.5 is 0.69; interval from pooled 27/35
+    assert c.mean == pytest.approx(0.69)
+    assert (c.successes, c.episodes, c.seeds) == (27, 35, 2)
+    assert (c.lo, c.hi) == pytest.approx(wilson_interval(27, 35))
+    assert t.cell("act", "lift_board", "lift").mean == 0.0  # a real zero stays a zero ...
+    assert t.cell("noiace_split", "fold_towel", "place") is None  # ... and a failed run is missing
+    assert t.cell("iace_split", "lift_board", "grasp") is None
+    assert any("status 'failed'" in p for p in t.problems)
+    assert t.episodes == [4, 10, 25] and t.seeds == [0, 1, 2]
+
+
+def test_markdown_shows_missing_not_zero(outputs):
+    md = to_markdown(build_table(find_runs(outputs)))
+    lines = md.splitlines()
+    row = next(x for x in lines if x.startswith("| noiace_split |") and "fold_towel" not in x)
+    assert MISSING in row and "0.0" not in row
+    act_sync = [x for x in lines if x.startswith("| act |")][1]  # second block = sync
+    assert "0.0 [0.0, 13.3]" in act_sync  # 0/25 -> Wilson upper 3.84/(25+3.84) = 13.3%
+    assert "69.0 [" in md
+    assert md.index("Asynchronous") < md.index("Synchronous") < md.index("Anchor")
+    assert "2 training seed" not in md and "3 training seed(s)" in md and "4-25 evaluation episodes" in md
+
+
+def test_latex_and_csv(outputs):
+    t = build_table(find_runs(outputs))
+    tex = to_latex(t)
+    assert r"fold\_towel" in tex and "69.0" in tex and "--" in tex and tex.count(r"\begin{tabular}") == 3
+    rows = to_csv(t).splitlines()
+    assert rows[0].startswith("kind,task,stage,model,mean_pct")
+    assert "async,fold_towel,place,iace_split,69.00," in "\n".join(rows)
+    assert "async,fold_towel,place,noiace_split,,,,,," in rows
+
+
+def test_success_column_only_when_it_differs_from_last_stage(tmp_path, make_run):
+    write_run = make_run
+    write_run(tmp_path, "act", "fold_towel", 0, {"fold": 5, "pick": 4, "place": 3}, episodes=5)
+    assert [c.columns for c in build_table(find_runs(tmp_path)).tasks] == [list(FT)]
+    write_run(tmp_path, "act", "fold_towel", 1, {"fold": 5, "pick": 4, "place": 3}, episodes=5, successes=2)
+    t = build_table(find_runs(tmp_path))
+    assert t.tasks[0].columns == [*FT, SUCCESS]
+    assert t.cell("act", "fold_towel", SUCCESS).mean == pytest.approx((3 / 5 + 2 / 5) / 2)
+
+
+def test_duplicates_and_stage_mismatch_are_excluded_and_reported(tmp_path, make_run):
+    write_run = make_run
+    write_run(tmp_path, "act", "fold_towel", 0, {"fold": 5, "pick": 4, "place": 3}, name="a")
+    write_run(tmp_path, "act", "fold_towel", 0, {"fold": 5, "pick": 4, "place": 3}, name="b")
+    write_run(tmp_path, "act", "fold_towel", 1, {"fold": 5, "pick": 4, "place": 3})
+    write_run(tmp_path, "iace_split", "fold_towel", 0, {"fold": 5, "place": 3})
+    t = build_table(find_runs(tmp_path))
+    assert t.cell("act", "fold_towel", "fold").seeds == 1
+    assert t.cell("iace_split", "fold_towel", "fold") is None
+    assert any("2 evaluated runs" in p for p in t.problems)
+    assert any("differ from" in p for p in t.problems)
+
+
+def test_loader_reports_broken_files(tmp_path, make_run):
+    write_run = make_run
+    d = write_run(tmp_path, "act", "fold_towel", 0, {"fold": 5, "pick": 4, "place": 3}, episodes=5)
+    (d / "eval" / "eval_results.json").write_text("{not json")
+    rec = load_run(d)
+    assert rec.result is None and "unreadable JSON" in rec.problems[0]
+    bad = {"model": "act", "task": "fold_towel", "seed": 0, "episodes": 5, "stages": ["fold"],
+           "stage_successes": {"fold": 7}, "successes": 0}  # fmt: skip
+    (d / "eval" / "eval_results.json").write_text(json.dumps(bad))
+    rec = load_run(d)
+    assert rec.result is None and "fold: expected an integer count in [0, 5]" in rec.problems[0]
+    bad.update(stage_successes={"fold": 1}, model="iace_split")
+    (d / "eval" / "eval_results.json").write_text(json.dumps(bad))
+    rec = load_run(d)
+    assert rec.result is None and "disagrees with run.json" in rec.problems[0]
+    (d / "run.json").unlink()
+    assert "run.json: missing" in load_run(d).problems[0]
+
+
+def test_cli_writes_each_format(outputs, tmp_path, capsys):
+    for fmt in ("md", "latex", "csv"):
+        out = tmp_path / f"table.{fmt}"
+        assert main([str(outputs), "--format", fmt, "--out", str(out)]) == 0
+        assert "fold" in out.read_text()
+    assert main([str(outputs)]) == 0
+    captured = capsys.readouterr()
+    assert "| iace_split |" in captured.out and "status 'failed'" in captured.err
+    assert main([str(tmp_path / "nope")]) == 2

@@ -1,0 +1,157 @@
+"""Policy: normalisation, loss, execution modes, checkpoints (for every registered model)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from act_iace.data.normalize import NormStats
+from act_iace.models import MODELS
+from act_iace.models.config import tiny_config
+from act_iace.policy import CONFIG_FILE, WEIGHTS_FILE, ExecutionConfig, Policy, offline_temporal_ensemble
+
+D, K, N_CAM, H, W = 14, 6, 4, 32, 32
+
+
+def norm_stats() -> NormStats:
+    rng = np.random.default_rng(0)
+    return NormStats(
+        qpos_mean=rng.normal(size=D).astype(np.float32),
+        qpos_std=rng.uniform(0.5, 2.0, size=D).astype(np.float32),
+        action_mean=rng.normal(size=D).astype(np.float32),
+        action_std=rng.uniform(0.5, 2.0, size=D).astype(np.float32),
+    )
+
+
+def make_policy(name: str, **execution) -> Policy:
+    torch.manual_seed(0)
+    return Policy(tiny_config(name, chunk_size=K, dropout=0.1), norm_stats(), ExecutionConfig(**execution))
+
+
+def batch(seed: int = 0, b: int = 2) -> dict[str, torch.Tensor]:
+    g = torch.Generator().manual_seed(seed)
+    is_pad = torch.zeros(b, K, dtype=torch.bool)
+    is_pad[0, -2:] = True
+    return {
+        "qpos": torch.randn(b, D, generator=g),
+        "images": torch.randint(0, 256, (b, N_CAM, 3, H, W), dtype=torch.uint8, generator=g),
+        "action": torch.randn(b, K, D, generator=g),
+        "is_pad": is_pad,
+    }
+
+
+def obs(seed: int) -> dict[str, np.ndarray]:
+    x = batch(seed, b=1)
+    return {"qpos": x["qpos"][0].numpy(), "images": x["images"][0].numpy()}
+
+
+@pytest.mark.parametrize("name", list(MODELS))
+def test_save_load_round_trip_is_bit_equal(name: str, tmp_path) -> None:
+    policy = make_policy(name, mode="chunk", n_steps=3)
+    loss, _ = policy.compute_loss(batch())
+    loss.backward()  # weights are still the init ones; round trip must hold for any state
+    policy.save(tmp_path / "ckpt")
+    assert sorted(p.name for p in (tmp_path / "ckpt").iterdir()) == [CONFIG_FILE, WEIGHTS_FILE]
+    loaded = Policy.load(tmp_path / "ckpt")
+    assert loaded.model_cfg == policy.model_cfg and loaded.norm_stats == policy.norm_stats
+    assert loaded.execution == policy.execution
+    x = batch(1)
+    assert torch.equal(loaded.predict_chunk(x), policy.predict_chunk(x))
+
+
+def test_checkpoint_json_is_readable_and_load_refuses_bad_files(tmp_path) -> None:
+    policy = make_policy("act")
+    policy.save(tmp_path)
+    meta = json.loads((tmp_path / CONFIG_FILE).read_text())
+    assert meta["model"]["name"] == "act" and len(meta["norm_stats"]["qpos_mean"]) == D
+    del meta["execution"]
+    (tmp_path / CONFIG_FILE).write_text(json.dumps(meta))
+    with pytest.raises(ValueError, match=r"policy\.json: execution: missing"):
+        Policy.load(tmp_path)
+    (tmp_path / WEIGHTS_FILE).unlink()
+    with pytest.raises(FileNotFoundError, match="policy.safetensors: missing"):
+        Policy.load(tmp_path)
+
+
+def test_loss_parts_and_normalisation() -> None:
+    policy = make_policy("iace_split")
+    policy.eval()  # z = mu: the parts can be recomputed by hand
+    x = batch()
+    loss, parts = policy.compute_loss(x)
+    assert set(parts) == {"l1", "kl", "loss"}
+    torch.testing.assert_close(loss, parts["l1"] + 10.0 * parts["kl"])
+    qpos_n = (x["qpos"] - torch.from_numpy(policy.norm_stats.qpos_mean)) / torch.from_numpy(policy.norm_stats.qpos_std)
+    act_n = (x["action"] - policy.action_mean) / policy.action_std
+    out = policy.model(qpos_n, images=x["images"].float() / 255, actions=act_n, is_pad=x["is_pad"])
+    valid = ~x["is_pad"]
+    torch.testing.assert_close(parts["l1"], (out.actions - act_n).abs()[valid].mean())
+
+
+@pytest.mark.parametrize("name", ["act", "iace_split"])
+def test_padded_steps_do_not_change_the_loss(name: str) -> None:
+    policy = make_policy(name).train()  # CVAE sampling + dropout: same seed -> same noise
+    x = batch()
+    y = {k: v.clone() for k, v in x.items()}
+    y["action"][0, -2:] += 100.0
+    torch.manual_seed(7)
+    a, _ = policy.compute_loss(x)
+    torch.manual_seed(7)
+    b, _ = policy.compute_loss(y)
+    assert torch.equal(a, b)
+    z = {k: v.clone() for k, v in x.items()}
+    z["action"][0, 0] += 100.0  # a valid step: must change it
+    torch.manual_seed(7)
+    c, _ = policy.compute_loss(z)
+    assert not torch.equal(a, c)
+
+
+def test_cached_features_give_the_same_loss() -> None:
+    policy = make_policy("noiace_single").eval()
+    x = batch()
+    feats = policy.model.image_features(x["images"].float() / 255)
+    a, _ = policy.compute_loss(x)
+    b, _ = policy.compute_loss({**x, "features": feats, "images": None})
+    torch.testing.assert_close(a, b)
+
+
+def test_predict_chunk_is_deterministic_and_in_raw_units() -> None:
+    policy = make_policy("iace_single").train()
+    o = obs(3)
+    a, b = policy.predict_chunk(o), policy.predict_chunk(o)
+    assert a.shape == (1, K, D) and torch.equal(a, b)
+    assert policy.training  # mode restored
+    qpos_n = policy.normalize_qpos(torch.from_numpy(o["qpos"]))[None]
+    policy.eval()
+    raw = policy.model(qpos_n, images=torch.from_numpy(o["images"])[None].float() / 255).actions
+    torch.testing.assert_close(a, raw * policy.action_std + policy.action_mean)
+
+
+@pytest.mark.parametrize("k", [0.01, 0.3])
+def test_select_action_ensembles_like_the_offline_formula(k: float) -> None:
+    policy = make_policy("noiace_split", mode="ensemble", k=k)
+    steps = 2 * K + 3
+    chunks = np.stack([policy.predict_chunk(obs(t))[0].numpy() for t in range(steps)])
+    for _ in range(2):  # the second pass checks reset()
+        policy.reset()
+        online = np.stack([policy.select_action(obs(t)) for t in range(steps)])
+        np.testing.assert_allclose(online, offline_temporal_ensemble(chunks, k), rtol=1e-5, atol=1e-5)
+
+
+def test_chunked_execution_queries_every_n_steps() -> None:
+    policy = make_policy("act", mode="chunk", n_steps=4)
+    actions = [policy.select_action(obs(t)) for t in range(9)]
+    for start in (0, 4, 8):
+        chunk = policy.predict_chunk(obs(start))[0].numpy()
+        for j in range(min(4, 9 - start)):
+            np.testing.assert_array_equal(actions[start + j], chunk[j])
+    assert actions[0].shape == (D,) and actions[0].dtype == np.float32
+
+
+def test_execution_config_errors() -> None:
+    with pytest.raises(ValueError, match="ExecutionConfig.mode: unknown 'bogus'"):
+        ExecutionConfig(mode="bogus")
+    with pytest.raises(ValueError, match="ExecutionConfig.n_steps: 7 exceeds chunk_size=6"):
+        make_policy("act", mode="chunk", n_steps=7)

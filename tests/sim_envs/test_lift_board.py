@@ -1,0 +1,100 @@
+import mujoco
+import numpy as np
+import pytest
+
+import sim_envs
+from sim_envs.demo import Plan, down_quat, plan_to_actions, run_demo
+from sim_envs.ik import ArmIK
+from sim_envs.scene import ARM_JOINTS, START_ARM_QPOS, arm_prefix
+from sim_envs.tasks.lift_board import BOARD_REST_Z, GRASP_OFFSET, LIFT_M, board_ends
+
+FINGER_ON_BOARD = 0.0520  # finger slide position that presses the pads 0.5 mm into the 6 cm board
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = sim_envs.make_env("lift_board", render=False)
+    yield e
+    e.close()
+
+
+def _set_joint(env, name, value):
+    adr = int(env.model.joint(name).qposadr[0])
+    env.data.qpos[adr : adr + len(value)] = value
+
+
+def _place_arm(env, side, pos, quat, finger):
+    q, err = ArmIK(env.model, side).solve(np.array(START_ARM_QPOS), pos, quat, iters=200)
+    assert err < 1e-3
+    for name, v in zip(ARM_JOINTS, q):
+        _set_joint(env, f"{arm_prefix(side)}/{name}", [v])
+    _set_joint(env, f"{arm_prefix(side)}/left_finger", [finger])
+    _set_joint(env, f"{arm_prefix(side)}/right_finger", [-finger])
+
+
+def _flags(env, reached):
+    mujoco.mj_forward(env.model, env.data)
+    return env.task.stage_flags(env, reached)
+
+
+def _board_with_grips(env, centre, pitch=0.0):
+    """Board at `centre`, pitched about world y by `pitch`, with both arms' fingers around its ends."""
+    quat = [np.cos(pitch / 2), 0.0, np.sin(pitch / 2), 0.0]
+    _set_joint(env, "board_joint", [*centre, *quat])
+    mujoco.mj_forward(env.model, env.data)
+    axis = env.body_xmat("board")[:, 0]
+    _place_arm(env, "left", centre - GRASP_OFFSET * axis, down_quat(0.0), FINGER_ON_BOARD)
+    _place_arm(env, "right", centre + GRASP_OFFSET * axis, down_quat(np.pi), FINGER_ON_BOARD)
+
+
+def test_same_seed_same_initial_state(env):
+    env.reset(2)
+    a = env.data.qpos.copy()
+    env.reset(2)
+    assert np.array_equal(a, env.data.qpos)
+    env.reset(3)
+    assert not np.allclose(a, env.data.qpos)
+
+
+def test_stage_flags_on_constructed_states(env):
+    none = {"grasp": False, "lift": False}
+    env.reset(0)
+    assert _flags(env, none) == none  # board resting on its blocks
+    _board_with_grips(env, np.array([0.0, 0.5, BOARD_REST_Z + 0.08]))
+    assert _flags(env, none) == {"grasp": True, "lift": False}  # lift needs a grasp before it
+    assert _flags(env, {"grasp": True, "lift": False}) == {"grasp": True, "lift": True}
+    _board_with_grips(env, np.array([0.0, 0.5, BOARD_REST_Z + 0.08]), pitch=0.3)  # 17 deg: not level
+    assert not _flags(env, {"grasp": True, "lift": False})["lift"]
+    env.reset(0)
+    _place_arm(env, "left", np.array([-0.2, 0.5, 0.3]), down_quat(0.0), 0.05)
+    assert not _flags(env, none)["grasp"]
+
+
+def _one_arm(env, seed, frozen):
+    """Run the scripted plan with `frozen` arm's waypoints removed; record the board's pose."""
+    env.reset(seed)
+    plan = env.task.demo_plan(env, env.initial_state, np.random.default_rng([seed, 1]), 0.0)
+    plan = Plan(left=[] if frozen == "left" else plan.left, right=[] if frozen == "right" else plan.right)
+    low_end, tilt, info, ever_lifted = [], [], {}, False
+    for a in plan_to_actions(env, plan):
+        _, info = env.step(a)
+        # the lift condition itself, as if the grasp stage had been reached: never met
+        ever_lifted |= env.task.stage_flags(env, {"grasp": True, "lift": False})["lift"]
+        xmat = env.body_xmat("board")
+        low_end.append(min(e[2] for e in board_ends(env.body_pos("board"), xmat)))
+        tilt.append(np.degrees(np.arccos(np.clip(xmat[2, 2], -1, 1))))
+    return info, ever_lifted, np.array(low_end), np.array(tilt)
+
+
+@pytest.mark.parametrize("frozen", ["left", "right"])
+def test_one_arm_cannot_lift_the_board(env, frozen):
+    info, ever_lifted, low_end, tilt = _one_arm(env, 0, frozen)
+    assert not ever_lifted and not info["success"]
+    assert low_end.max() < BOARD_REST_Z + LIFT_M  # the far end never leaves its block
+    assert tilt.max() > 15.0  # the board pivots in the one-armed grasp
+
+
+@pytest.mark.slow
+def test_demonstrator_succeeds(env):
+    results = [run_demo(env, seed, noise=1.0) for seed in range(10)]
+    assert sum(r.success for r in results) >= 9, [r.stages for r in results]

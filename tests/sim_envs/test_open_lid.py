@@ -1,0 +1,93 @@
+import mujoco
+import numpy as np
+import pytest
+
+import sim_envs
+from sim_envs.demo import Plan, down_quat, plan_to_actions, run_demo
+from sim_envs.ik import ArmIK
+from sim_envs.scene import ARM_JOINTS, START_ARM_QPOS, arm_prefix
+from sim_envs.tasks.open_lid import GRASP_DZ, HANDLE_OFFSET, LID_REST_Z
+
+FINGER_ON_HANDLE = 0.0300  # finger slide position that presses the pads 0.5 mm into the 1.6 cm handle
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = sim_envs.make_env("open_lid", render=False)
+    yield e
+    e.close()
+
+
+def _set_joint(env, name, value):
+    adr = int(env.model.joint(name).qposadr[0])
+    env.data.qpos[adr : adr + len(value)] = value
+
+
+def _place_arm(env, side, pos, quat, finger):
+    q, err = ArmIK(env.model, side).solve(np.array(START_ARM_QPOS), pos, quat, iters=200)
+    assert err < 1e-3
+    for name, v in zip(ARM_JOINTS, q):
+        _set_joint(env, f"{arm_prefix(side)}/{name}", [v])
+    _set_joint(env, f"{arm_prefix(side)}/left_finger", [finger])
+    _set_joint(env, f"{arm_prefix(side)}/right_finger", [-finger])
+
+
+def _flags(env, reached):
+    mujoco.mj_forward(env.model, env.data)
+    return env.task.stage_flags(env, reached)
+
+
+def _lid_with_grips(env, centre, pitch=0.0):
+    _set_joint(env, "lid_joint", [*centre, np.cos(pitch / 2), 0.0, np.sin(pitch / 2), 0.0])
+    mujoco.mj_forward(env.model, env.data)
+    for side, hinge in (("left", "lid_handle_left"), ("right", "lid_handle_right")):
+        p = env.body_pos(hinge) + env.body_xmat(hinge) @ np.array([0.0, 0.0, GRASP_DZ - 0.005])
+        _place_arm(env, side, p, down_quat(0.0 if side == "left" else np.pi), FINGER_ON_HANDLE)
+
+
+def test_same_seed_same_initial_state(env):
+    env.reset(4)
+    a = env.data.qpos.copy()
+    env.reset(4)
+    assert np.array_equal(a, env.data.qpos)
+    env.reset(5)
+    assert not np.allclose(a, env.data.qpos)
+    s = env.initial_state
+    assert np.allclose(s["pot_joint"][:2], s["lid_joint"][:2])  # the lid starts on its pot
+
+
+def test_stage_flags_on_constructed_states(env):
+    none = {"grasp": False, "lift": False}
+    after = {"grasp": True, "lift": False}
+    env.reset(0)
+    assert _flags(env, none) == none and _flags(env, after) == none  # lid resting on the pot
+    centre = env.initial_state["lid_joint"][:3].copy()
+    _set_joint(env, "pot_joint", [0.0, 0.52, 0.0, 1, 0, 0, 0])
+    _lid_with_grips(env, np.array([0.0, 0.52, LID_REST_Z + 0.08]))
+    assert _flags(env, none) == {"grasp": True, "lift": False}
+    assert _flags(env, after) == {"grasp": True, "lift": True}
+    _lid_with_grips(env, np.array([0.0, 0.52, LID_REST_Z + 0.08]), pitch=0.4)  # 23 deg: not level
+    assert not _flags(env, after)["lift"]
+    assert HANDLE_OFFSET > 0 and centre[2] == LID_REST_Z
+
+
+@pytest.mark.parametrize("frozen", ["left", "right"])
+def test_one_arm_cannot_lift_the_lid(env, frozen):
+    env.reset(0)
+    plan = env.task.demo_plan(env, env.initial_state, np.random.default_rng([0, 1]), 0.0)
+    plan = Plan(left=[] if frozen == "left" else plan.left, right=[] if frozen == "right" else plan.right)
+    ever_lifted, tilt = False, []
+    for a in plan_to_actions(env, plan):
+        _, info = env.step(a)
+        # the lift condition itself, as if the grasp stage had been reached: never met
+        ever_lifted |= env.task.stage_flags(env, {"grasp": True, "lift": False})["lift"]
+        tilt.append(np.degrees(np.arccos(np.clip(env.body_xmat("lid")[2, 2], -1, 1))))
+    assert not ever_lifted and not info["success"]
+    assert env.body_pos("lid")[2] > LID_REST_Z + 0.03  # the one arm did raise its side ...
+    assert max(tilt) > 30.0  # ... and the lid tipped about its far edge
+
+
+@pytest.mark.slow
+def test_demonstrator_succeeds(env):
+    results = [run_demo(env, seed, noise=1.0) for seed in range(10)]
+    assert sum(r.success for r in results) >= 9, [r.stages for r in results]

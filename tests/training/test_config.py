@@ -1,0 +1,124 @@
+"""Config tree: every task x model composes and validates; bad names and combinations fail with lists."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from hydra import compose, initialize_config_dir
+from hydra.errors import MissingConfigException
+from omegaconf import OmegaConf
+
+from act_iace.config import register_resolvers
+from act_iace.models import MODELS
+from act_iace.training import load_run_config, run_config_from_dict
+
+CONF = Path(__file__).resolve().parents[2] / "conf"
+TASKS = sorted(p.stem for p in (CONF / "task").glob("*.yaml"))
+PROFILES = ("paper", "cpu", "smoke")
+DESIGN_TASKS = {
+    "fold_towel": "async", "handover_bag": "async", "hit_hammer": "async", "handover_can": "async",
+    "open_lid": "sync", "open_toolbox": "sync", "lift_place_towel": "sync", "lift_board": "sync",
+    "transfer_cube": "anchor", "insertion": "anchor",
+}
+
+
+def _compose(overrides: list[str], hydra: bool = False):
+    register_resolvers()
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        return compose(config_name="config", overrides=overrides, return_hydra_config=hydra)
+
+
+def _typed(overrides: list[str]):
+    cfg = _compose(overrides)
+    return run_config_from_dict(OmegaConf.to_container(cfg, resolve=True))
+
+
+def test_every_design_task_has_a_config_with_its_kind():
+    assert set(TASKS) == set(DESIGN_TASKS)
+    for name, kind in DESIGN_TASKS.items():
+        cfg = _typed([f"task={name}", "train=paper"]).task
+        assert (cfg.name, cfg.kind, cfg.state_dim, cfg.stride) == (name, kind, 14, 2)
+        assert set(cfg.cameras) == {"cam_high", "cam_low", "cam_left_wrist", "cam_right_wrist"}
+        assert len(cfg.stages) >= 2 and cfg.dataset_dir == f"data/{name}"
+
+
+@pytest.mark.parametrize("profile", PROFILES)
+@pytest.mark.parametrize("model", sorted(MODELS))
+def test_models_and_profiles_compose(model: str, profile: str):
+    cfg = _typed([f"model={model}", f"train={profile}", "task=fold_towel"])
+    assert cfg.model.name == model and cfg.train.profile == profile
+    assert cfg.model.camera_names == list(cfg.task.cameras) and cfg.model.state_dim == 14
+
+
+def test_profiles_hold_their_recipes():
+    paper = _typed(["train=paper"])
+    assert (paper.train.batch_size, paper.train.epochs, paper.optim.lr) == (8, 5000, 1e-5)
+    assert not paper.model.freeze_backbone and not paper.train.feature_cache
+    cpu = _typed(["train=cpu"])
+    assert cpu.model.hidden_dim == 256 and cpu.model.dim_feedforward == 1024
+    assert cpu.model.freeze_backbone and cpu.train.feature_cache and max(cpu.task.image_size) <= 160
+    # a command-line override still beats the profile
+    assert _typed(["train=cpu", "model.hidden_dim=128"]).model.hidden_dim == 128
+
+
+@pytest.mark.parametrize("group,bad", [("model", "transformerx"), ("task", "fold_socks"), ("train", "gpu9")])
+def test_unknown_names_fail_with_the_list(group: str, bad: str):
+    with pytest.raises(MissingConfigException) as err:
+        _compose([f"{group}={bad}"])
+    message = str(err.value)
+    assert bad in message
+    known = sorted(MODELS) if group == "model" else TASKS if group == "task" else list(PROFILES)
+    assert all(name in message for name in known)
+
+
+def test_unknown_model_name_in_a_mapping_fails_with_the_registry():
+    values = OmegaConf.to_container(_compose([]), resolve=True)
+    values["model"]["name"] = "nope"
+    with pytest.raises(ValueError, match="known models: act, iace_single, iace_split, noiace_single, noiace_split"):
+        run_config_from_dict(values)
+
+
+@pytest.mark.parametrize("model", ["iace_single", "iace_split", "noiace_single", "noiace_split"])
+def test_per_arm_models_need_both_wrist_cameras(model: str):
+    with pytest.raises(ValueError, match=r"needs both wrist cameras.*cam_right_wrist.*valid models .*: act"):
+        _typed([f"model={model}", "task.cameras=[cam_high,cam_left_wrist]"])
+    assert _typed(["model=act", "task.cameras=[cam_high]"]).model.camera_names == ["cam_high"]
+
+
+def test_bad_values_name_the_key():
+    with pytest.raises(ValueError, match=r"^train\.batch_size: must be >= 1"):
+        _typed(["train.batch_size=0"])
+    with pytest.raises(ValueError, match=r"^task\.kind: 'semi'"):
+        _typed(["task.kind=semi"])
+    with pytest.raises(ValueError, match=r"^train\.feature_cache: needs model\.freeze_backbone"):
+        _typed(["train.feature_cache=true", "model.freeze_backbone=false"])
+    with pytest.raises(ValueError, match=r"^train\.bogus: unknown key"):
+        _typed(["+train.bogus=1"])
+
+
+def test_run_dir_layout_and_resume_dir():
+    cfg = _compose(["model=iace_split", "task=lift_board", "seed=3"], hydra=True)
+    run_dir = cfg.hydra.run.dir
+    assert run_dir.startswith("outputs/") and run_dir.endswith("_iace_split_lift_board_s3")
+    assert cfg.hydra.sweep.subdir == "iace_split_lift_board_s3"
+    assert _compose(["resume=/some/run"], hydra=True).hydra.run.dir == "/some/run"
+
+
+def test_resume_uses_the_saved_config(tmp_path: Path):
+    values = OmegaConf.to_container(_compose(["model=noiace_split", "seed=7"]), resolve=True)
+    (tmp_path / "config.yaml").write_text(OmegaConf.to_yaml(OmegaConf.create(values)))
+    fresh = OmegaConf.to_container(_compose(["model=act", f"resume={tmp_path}"]), resolve=True)
+    cfg = load_run_config(fresh)
+    assert (cfg.model.name, cfg.seed, cfg.resume) == ("noiace_split", 7, str(tmp_path))
+    with pytest.raises(FileNotFoundError, match="config.yaml not found"):
+        load_run_config({**fresh, "resume": str(tmp_path / "missing")})
+
+
+def test_launchers_compose():
+    slurm = _compose(["hydra/launcher=slurm", "hydra.launcher.partition=gpu"], hydra=True).hydra.launcher
+    assert slurm._target_.endswith("SlurmLauncher")
+    assert (slurm.partition, slurm.gpus_per_node, slurm.tasks_per_node) == ("gpu", 1, 1)
+    local = _compose(["hydra/launcher=local"], hydra=True).hydra.launcher
+    assert local._target_.endswith("JoblibLauncher") and local.n_jobs == 2
+    assert _compose(["hydra/launcher=submitit_slurm"], hydra=True).hydra.launcher._target_.endswith("SlurmLauncher")

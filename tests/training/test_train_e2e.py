@@ -1,0 +1,95 @@
+"""End to end through `train.py` (subprocesses, real HDF5, real checkpoints, tiny sizes)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+import torch
+from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
+
+from act_iace.config import register_resolvers
+from act_iace.models import MODELS
+from act_iace.policy import Policy
+from act_iace.training import run_config_from_dict
+from act_iace.training.checkpoint import read_train_state
+from act_iace.training.data_setup import build_data
+from act_iace.training.feature_cache import FeatureCache
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def read_json(path: Path) -> dict:
+    return json.loads(path.read_text())
+
+
+def test_all_five_models_train_from_one_command(tiny_dataset: Path, tmp_path: Path, run_train, find_runs):
+    models = ",".join(sorted(MODELS))
+    run_train(["-m", f"model={models}", "train=smoke", f"task.dataset_dir={tiny_dataset}"], cwd=tmp_path)
+    runs = find_runs(tmp_path / "outputs")
+    assert sorted(read_json(r / "run.json")["model"] for r in runs) == sorted(MODELS)
+    for run in runs:
+        info = read_json(run / "run.json")
+        assert info["status"] == "complete" and info["step"] == info["total_steps"] > 0, info
+        assert run.name.endswith(f"{info['model']}_transfer_cube_s0")
+        for name in ("config.yaml", "norm_stats.json", "split.json", "metrics.jsonl"):
+            assert (run / name).is_file(), name
+        assert list((run / "tb").glob("events.out.tfevents.*"))
+        metrics = [line for line in (run / "metrics.jsonl").read_text().splitlines()]
+        assert any('"val/loss"' in m for m in metrics) and any('"train/kl"' in m for m in metrics)
+        assert read_train_state(run / "checkpoints" / "last")["progress"]["step"] == info["step"]
+        policy = Policy.load(run / "checkpoints" / "best")
+        assert policy.model_cfg.name == info["model"]
+        obs = {"qpos": torch.zeros(1, 14), "images": torch.zeros(1, 4, 3, 24, 32, dtype=torch.uint8)}
+        assert policy.predict_chunk(obs).shape == (1, 8, 14)
+
+
+def test_non_finite_loss_stops_and_keeps_the_last_good_checkpoint(tiny_dataset: Path, tmp_path: Path, run_train, find_runs):
+    # lr 1e30 makes the weights ~1e30 after one step, so the second forward overflows to inf/NaN
+    args = ["train=smoke", f"task.dataset_dir={tiny_dataset}", "model.optim.lr=1e30", "train.ckpt_every_steps=1",
+            "train.val_every_steps=1", "model.dropout=0"]
+    proc = run_train(args, cwd=tmp_path, check=False)
+    assert proc.returncode != 0
+    assert "non-finite loss at step 2" in proc.stderr
+    (run,) = find_runs(tmp_path / "outputs")
+    info = read_json(run / "run.json")
+    assert info["status"] == "failed" and "non-finite loss at step 2" in info["error"]
+    assert read_train_state(run / "checkpoints" / "last")["progress"]["step"] == 1
+    state = Policy.load(run / "checkpoints" / "last").model.state_dict()
+    assert all(torch.isfinite(v).all() for v in state.values())
+
+
+def _tiny_cfg(dataset: Path, *overrides: str):
+    register_resolvers()
+    with initialize_config_dir(config_dir=str(REPO / "conf"), version_base="1.3"):
+        cfg = compose(config_name="config", overrides=["train=smoke", f"task.dataset_dir={dataset}", *overrides])
+    return run_config_from_dict(OmegaConf.to_container(cfg, resolve=True))
+
+
+def test_cached_features_give_the_same_loss_as_images(tiny_dataset: Path):
+    cfg = _tiny_cfg(tiny_dataset, "model=iace_split", "model.freeze_backbone=true", "train.feature_cache=true")
+    data = build_data(cfg)
+    torch.manual_seed(0)
+    policy = Policy(cfg.model, data.norm_stats).eval()
+    cache = FeatureCache.build(policy.model.image_features, data.frames, batch_size=7)
+    assert cache.num_frames == data.frames.shape[0]
+    batch = torch.utils.data.default_collate([data.train[i] for i in (0, 5, 11)])
+    with torch.no_grad():
+        loss_images, _ = policy.compute_loss(batch)
+        loss_features, _ = policy.compute_loss(cache.attach(batch, "cpu"))
+    assert "images" not in cache.attach(batch, "cpu")
+    torch.testing.assert_close(loss_features, loss_images, rtol=1e-5, atol=1e-6)
+
+
+def test_feature_cache_run_learns(tiny_dataset: Path, tmp_path: Path, run_train, find_runs):
+    args = ["model=act", "train=smoke", f"task.dataset_dir={tiny_dataset}", "model.freeze_backbone=true",
+            "train.feature_cache=true", "train.epochs=null", "train.max_steps=40", "train.val_every_steps=20",
+            "model.kl_weight=0", "model.optim.lr=3e-3"]
+    run_train(args, cwd=tmp_path)
+    (run,) = find_runs(tmp_path / "outputs")
+    losses = [r["train/l1"] for r in map(json.loads, (run / "metrics.jsonl").read_text().splitlines())
+              if "train/l1" in r]
+    assert len(losses) == 40
+    assert sum(losses[-5:]) / 5 < 0.85 * sum(losses[:5]) / 5, losses
