@@ -17,6 +17,7 @@ def main(cfg: DictConfig) -> None:
 
     fields = OmegaConf.to_container(cfg, resolve=True)
     fields.pop("hydra", None)
+    fields["task"] = fields["task"]["name"]
     summary = record_episodes(RecordConfig(**fields))
     print(json.dumps({k: v for k, v in summary.items() if k not in ("episodes", "config")}))
 

@@ -1,10 +1,14 @@
 # `python record.py task=<name> [key=value ...]`: scripted demonstrations -> 50 Hz ALOHA HDF5 episodes.
-# Keys are the fields of sim_envs.recorder.RecordConfig.
-task: transfer_cube
+# `task=<name>` picks conf/task/<name>.yaml (the same group train.py uses); its `name` is the sim task.
+# The other keys are the fields of sim_envs.recorder.RecordConfig.
+defaults:
+  - task: transfer_cube
+  - _self_
+
 num_episodes: 50
-out_dir: data/${task}
+out_dir: ${task.dataset_dir}
 image_size: [480, 640]   # (H, W)
-cameras: null            # null: cam_high, cam_low, cam_left_wrist, cam_right_wrist
+cameras: ${task.cameras}
 compress: true           # JPEG rows (ALOHA 2 layout)
 jpeg_quality: 90
 workers: 2

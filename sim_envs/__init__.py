@@ -1,9 +1,9 @@
 """MuJoCo bimanual ViperX 300s task suite: scene, tasks, scripted demonstrators, recorder.
 
-    import sim_envs
-    env = sim_envs.make_env("transfer_cube", image_size=(240, 320))
-    obs = env.reset(seed=0)
-    obs, info = env.step(obs["qpos"])
+import sim_envs
+env = sim_envs.make_env("transfer_cube", image_size=(240, 320))
+obs = env.reset(seed=0)
+obs, info = env.step(obs["qpos"])
 """
 
 from __future__ import annotations

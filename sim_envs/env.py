@@ -99,6 +99,8 @@ class SimEnv:
             self.model.vis.global_.offheight = max(h, self.model.vis.global_.offheight)
             self.model.vis.global_.offwidth = max(w, self.model.vis.global_.offwidth)
             self.model.vis.quality.offsamples = int(msaa)
+            if shadows:
+                self.model.vis.quality.shadowsize = 4096  # ACT's scene value
             self.renderer = mujoco.Renderer(self.model, height=h, width=w)
             flags = self.renderer.scene.flags
             flags[mujoco.mjtRndFlag.mjRND_SHADOW] = bool(shadows)
@@ -193,7 +195,7 @@ class SimEnv:
         """Start an episode whose initial state depends on `seed` alone."""
         mujoco.mj_resetData(self.model, self.data)
         start = self.start_action()
-        for i, side in enumerate(SIDES):
+        for side in SIDES:
             p = arm_prefix(side)
             for j, v in zip(ARM_JOINTS, START_ARM_QPOS):
                 self.data.qpos[self._jnt_qadr(f"{p}/{j}")] = v
@@ -215,7 +217,8 @@ class SimEnv:
         self.task.after_reset(self)
         return self.observation()
 
-    def _control_step(self, action: np.ndarray) -> None:
+    def control_step(self, action: np.ndarray) -> None:
+        """One 50 Hz control step (physics + stage latching), no observation or rendering."""
         self._set_ctrl(action)
         mujoco.mj_step(self.model, self.data, nstep=self.substeps)
         self.task.after_physics(self)
@@ -233,7 +236,7 @@ class SimEnv:
         prev = self._last_action
         for k in range(n):
             a = prev + (action - prev) * (k + 1) / n if self.interpolate else action
-            self._control_step(a)
+            self.control_step(a)
         self._last_action = action
         self.t += n
         info = {"stages": dict(self.reached), "success": bool(self.success)}

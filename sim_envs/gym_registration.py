@@ -5,7 +5,8 @@
     obs, info = env.reset(seed=0)
     obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
 
-Observation: Dict(qpos Box(14), qvel Box(14), images Dict(cam: Box(0, 255, (H, W, 3), uint8))).
+Observation: Dict(qpos Box(14), qvel Box(14), images Dict(cam: Box(0, 255, (H, W, 3), uint8))); with
+render=False there is no images key.
 Action: Box(14) of absolute joint targets within the joint ranges, grippers in [0, 1].
 Reward: the number of stages reached so far (latched), so ACT's transfer_cube/insertion give 0..4.
 terminated: overall success; truncated: the task's episode length reached (in 50 Hz control steps).
@@ -48,14 +49,14 @@ class GymEnv(gym.Env):
             hi.append(1.0)
         self.action_space = spaces.Box(np.array(lo, np.float32), np.array(hi, np.float32), dtype=np.float32)
         h, w = self.sim.image_size
-        img = {c: spaces.Box(0, 255, (h, w, 3), np.uint8) for c in self.sim.spec.cameras} if self.sim.renderer else {}
-        self.observation_space = spaces.Dict(
-            {
-                "qpos": spaces.Box(-np.inf, np.inf, (14,), np.float64),
-                "qvel": spaces.Box(-np.inf, np.inf, (14,), np.float64),
-                "images": spaces.Dict(img),
-            }
-        )
+        obs_spaces = {
+            "qpos": spaces.Box(-np.inf, np.inf, (14,), np.float64),
+            "qvel": spaces.Box(-np.inf, np.inf, (14,), np.float64),
+        }
+        if self.sim.renderer is not None:  # render=False: no "images" key at all
+            cams = {c: spaces.Box(0, 255, (h, w, 3), np.uint8) for c in self.sim.spec.cameras}
+            obs_spaces["images"] = spaces.Dict(cams)
+        self.observation_space = spaces.Dict(obs_spaces)
         self._steps = 0
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -63,11 +64,17 @@ class GymEnv(gym.Env):
         if seed is None:
             seed = int(self.np_random.integers(0, 2**31 - 1))
         self._steps = 0
-        obs = self.sim.reset(seed)
+        obs = self._obs(self.sim.reset(seed))
         return obs, {"stages": dict(self.sim.reached), "success": False}
+
+    def _obs(self, obs: dict) -> dict:
+        if self.sim.renderer is None:
+            obs.pop("images", None)
+        return obs
 
     def step(self, action):
         obs, info = self.sim.step(np.asarray(action, dtype=np.float64))
+        obs = self._obs(obs)
         self._steps = self.sim.t
         reward = float(sum(info["stages"].values()))
         truncated = self._steps >= self.sim.spec.episode_len

@@ -103,8 +103,8 @@ def _fmt(v) -> str:
 
 def _base_xml() -> str:
     a = robot_assets_dir()
-    high_pos, high_tgt = (0.0, 0.2, 0.85), (0.0, 0.52, 0.0)
-    low_pos, low_tgt = (0.0, -0.02, 0.22), (0.0, 0.55, 0.05)
+    high_pos, high_tgt = (0.0, 0.12, 0.8), (0.0, 0.5, 0.12)
+    low_pos, low_tgt = (0.0, 0.02, 0.16), (0.0, 0.6, 0.12)
     actuators = []
     for side in SIDES:
         p = arm_prefix(side)
@@ -143,10 +143,14 @@ def _base_xml() -> str:
            diffuse="0.25 0.25 0.25" specular="0.05 0.05 0.05"/>
     <geom name="floor" type="plane" pos="0 0.5 -0.75" size="3 3 0.1" material="floor_mat"
           contype="0" conaffinity="0"/>
+    <geom name="backdrop" type="box" pos="0 1.6 0.3" size="3 0.01 1.2" rgba="0.62 0.64 0.68 1"
+          contype="0" conaffinity="0"/>
     <geom name="{TABLE_GEOM}" type="box" pos="0 0.5 -0.02" size="0.65 0.42 0.02" material="table_mat"
           friction="1 0.005 0.0001"/>
-    <camera name="cam_high" pos="{_fmt(high_pos)}" xyaxes="{_fmt(lookat_xyaxes(high_pos, high_tgt))}" fovy="62"/>
-    <camera name="cam_low" pos="{_fmt(low_pos)}" xyaxes="{_fmt(lookat_xyaxes(low_pos, low_tgt))}" fovy="62"/>
+    <camera name="cam_high" pos="{_fmt(high_pos)}" xyaxes="{_fmt(lookat_xyaxes(high_pos, high_tgt))}"
+            fovy="62"/>
+    <camera name="cam_low" pos="{_fmt(low_pos)}" xyaxes="{_fmt(lookat_xyaxes(low_pos, low_tgt))}"
+            fovy="62"/>
     <include file="{a}/vx300s_left.xml"/>
     <include file="{a}/vx300s_right.xml"/>
   </worldbody>
@@ -185,6 +189,9 @@ def compose_xml(task_mjcf: str | None) -> str:
 
 def _tune_robot(spec: mujoco.MjSpec) -> None:
     """Servo-like arms: gravity compensation, low joint friction, damping; wrist cameras and grasp sites."""
+    # gym-aloha's compiler block limits inferred inertia to geom groups 4-5; every robot link has an
+    # explicit <inertial>, so inferring from all groups only helps task objects that give none.
+    spec.compiler.inertiagrouprange = [0, 5]
     for side in SIDES:
         p = arm_prefix(side)
         for j in ARM_JOINTS:

@@ -6,9 +6,9 @@ A task subclass sets five class attributes and overrides three methods (plus, op
     class LiftBoard(Task):
         name = "lift_board"                  # registry key, asset file name, config name
         kind = "sync"                        # "sync" | "async" | "anchor"
-        stages = ("grasp", "lift")           # ordered; the last one is success unless `success` says otherwise
+        stages = ("grasp", "lift")           # ordered; the last is success unless `success` says otherwise
         episode_len = 400                    # control steps at 50 Hz
-        asset = "lift_board.xml"             # MJCF in sim_envs/assets/ (default f"{name}.xml"); or override mjcf()
+        asset = "lift_board.xml"             # sim_envs/assets/ MJCF (default f"{name}.xml"); or mjcf()
 
         def sample_state(self, rng):         # initial state from rng = np.random.default_rng(seed) ONLY
             return {"board_joint": np.array([x, y, z, qw, qx, qy, qz])}   # joint name -> its qpos values
@@ -93,5 +93,7 @@ class Task:
     def success(self, reached: Mapping[str, bool], env: SimEnv) -> bool:
         return bool(reached.get(self.stages[-1], False))
 
-    def demo_plan(self, env: SimEnv, state: dict[str, np.ndarray], rng: np.random.Generator, noise: float) -> Plan:
+    def demo_plan(
+        self, env: SimEnv, state: dict[str, np.ndarray], rng: np.random.Generator, noise: float
+    ) -> Plan:
         raise NotImplementedError(f"{type(self).__name__}.demo_plan")

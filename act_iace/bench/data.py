@@ -135,6 +135,7 @@ def main(argv: list[str]) -> None:
     p.add_argument("--warmup", type=int, default=5, help="batches excluded from timing")
     p.add_argument("--batches", type=int, default=100, help="timed batches, cached loader")
     p.add_argument("--naive-batches", type=int, default=25, help="timed batches, naive loader")
+    p.add_argument("--rounds", type=int, default=3, help="interleaved measurement rounds (medians reported)")
     p.add_argument("--dir", type=Path, default=None, help="write episodes here (default: a temporary dir)")
     args = p.parse_args(argv)
     torch.set_num_threads(1)
@@ -149,15 +150,13 @@ def main(argv: list[str]) -> None:
             jpeg_kb = float(np.mean(f["/compress_len"][()])) / 1024
         size = tuple(args.image_size)
         cache = EpisodeCache.build(paths, CAMERAS, size, args.stride, workers=args.workers)
-        cached = measure(
-            ChunkDataset(cache, None, args.chunk_size),
-            args.batch_size,
-            args.workers,
-            args.warmup,
-            args.batches,
-        )
+        cached_ds = ChunkDataset(cache, None, args.chunk_size)
         naive_ds = NaiveEpisodeDataset(paths, CAMERAS, size, args.chunk_size, args.stride)
-        naive = measure(naive_ds, args.batch_size, args.workers, 2, args.naive_batches)
+        cached_runs, naive_runs = [], []
+        for _ in range(args.rounds):  # interleaved, so a load change on a shared machine hits both
+            cached_runs.append(measure(cached_ds, args.batch_size, args.workers, args.warmup, args.batches))
+            naive_runs.append(measure(naive_ds, args.batch_size, args.workers, 2, args.naive_batches))
+        cached, naive = float(np.median(cached_runs)), float(np.median(naive_runs))
     print(
         json.dumps(
             {
@@ -178,6 +177,8 @@ def main(argv: list[str]) -> None:
                 "cached_samples_per_s": round(cached, 1),
                 "naive_samples_per_s": round(naive, 1),
                 "ratio": round(cached / naive, 2),
+                "cached_runs": [round(x, 1) for x in cached_runs],
+                "naive_runs": [round(x, 1) for x in naive_runs],
                 "cache_build_s": round(cache.build_seconds, 2),
                 "cache_frames": cache.n_frames,
                 "cache_mb": round(cache.nbytes / 1e6, 1),

@@ -52,57 +52,76 @@ def _batch(cfg: ModelConfig, hw: tuple[int, int], b: int, device: torch.device) 
     return {k: v.to(device) for k, v in out.items()}
 
 
-def _time_train(policy: Policy, batch: dict, steps: int, device: torch.device) -> float:
-    opt = torch.optim.AdamW(policy.parameters(), lr=1e-5, weight_decay=1e-4)
-    policy.train()
-    times = []
-    for _ in range(steps + 1):  # the first step is warm-up (allocations, lazy AdamW state)
-        _sync(device)
+class _Subject:
+    """One model under test: its policy, optimiser and inputs, timed one step at a time."""
+
+    def __init__(self, name: str, config: str, batch_size: int, device: torch.device) -> None:
+        overrides, hw = CONFIGS[config]
+        cfg = ModelConfig(name=name, camera_names=CAMERAS, pretrained_backbone=False, **overrides)
+        torch.manual_seed(0)
+        self.policy = Policy(cfg, _stats(cfg.state_dim), ExecutionConfig(mode="ensemble")).to(device)
+        self.opt = torch.optim.AdamW(self.policy.parameters(), lr=1e-5, weight_decay=1e-4)
+        self.batch = _batch(cfg, hw, batch_size, device)
+        self.obs = {"qpos": self.batch["qpos"][:1], "images": self.batch["images"][:1]}
+        self.device, self.batch_size = device, batch_size
+        self.train_s: list[float] = []
+        self.infer_s: list[float] = []
+
+    def train_step(self) -> None:
+        self.policy.train()
+        _sync(self.device)
         t0 = time.perf_counter()
-        loss, _ = policy.compute_loss(batch)
-        opt.zero_grad(set_to_none=True)
+        loss, _ = self.policy.compute_loss(self.batch)
+        self.opt.zero_grad(set_to_none=True)
         loss.backward()
-        opt.step()
-        _sync(device)
-        times.append(time.perf_counter() - t0)
-    return float(np.median(times[1:]))
+        self.opt.step()
+        _sync(self.device)
+        self.train_s.append(time.perf_counter() - t0)
 
-
-def _time_inference(policy: Policy, batch: dict, steps: int, device: torch.device) -> float:
-    obs = {"qpos": batch["qpos"][:1], "images": batch["images"][:1]}
-    policy.reset()
-    times = []
-    for _ in range(steps + 1):
-        _sync(device)
+    def control_step(self) -> None:
         t0 = time.perf_counter()
-        policy.select_action(obs)  # returns a host array: includes the device -> host copy
-        times.append(time.perf_counter() - t0)
-    return float(np.median(times[1:])) * 1e3
+        self.policy.select_action(self.obs)  # returns a host array: includes the device -> host copy
+        self.infer_s.append(time.perf_counter() - t0)
+
+    def result(self) -> dict:
+        # The first of each is warm-up (allocations, lazy AdamW state, first ensembler buffers).
+        return {
+            "params": count_parameters(self.policy.model),
+            "batch": self.batch_size,
+            "train_step_s": float(np.median(self.train_s[1:])),
+            "inference_ms_per_step": float(np.median(self.infer_s[1:])) * 1e3,
+        }
 
 
-def bench_model(name: str, config: str, args: argparse.Namespace, device: torch.device) -> dict:
-    overrides, hw = CONFIGS[config]
-    cfg = ModelConfig(name=name, camera_names=CAMERAS, pretrained_backbone=False, **overrides)
-    torch.manual_seed(0)
-    policy = Policy(cfg, _stats(cfg.state_dim), ExecutionConfig(mode="ensemble")).to(device)
+def bench_config(names: list[str], config: str, args: argparse.Namespace, device: torch.device) -> dict:
+    """Time every model at one config. The small cpu config interleaves the models step by step, so
+    load from other processes hits them alike; the paper config holds one model at a time (memory)."""
     steps = args.paper_steps if config == "paper" else args.steps
     batch_size = args.paper_batch if config == "paper" else args.batch
-    batch = _batch(cfg, hw, batch_size, device)
-    return {
-        "params": count_parameters(policy.model),
-        "batch": batch_size,
-        "train_step_s": _time_train(policy, batch, steps, device),
-        "inference_ms_per_step": _time_inference(policy, batch, args.infer_steps, device),
-    }
+    results = {}
+    groups = [names] if config == "cpu" else [[n] for n in names]
+    for group in groups:
+        subjects = {n: _Subject(n, config, batch_size, device) for n in group}
+        for _ in range(steps + 1):
+            for s in subjects.values():
+                s.train_step()
+        for s in subjects.values():
+            s.policy.reset()
+        for _ in range(args.infer_steps + 1):
+            for s in subjects.values():
+                s.control_step()
+        results.update({n: s.result() for n, s in subjects.items()})
+        del subjects
+    return results
 
 
 def main(argv: list[str]) -> None:
     p = argparse.ArgumentParser(prog="python -m act_iace.bench model")
     p.add_argument("--models", default=",".join(MODELS), help="comma-separated registry names")
     p.add_argument("--skip-paper", action="store_true", help="skip the (slow on CPU) paper config")
-    p.add_argument("--steps", type=int, default=2, help="timed training steps, cpu config")
+    p.add_argument("--steps", type=int, default=3, help="timed training steps, cpu config")
     p.add_argument("--paper-steps", type=int, default=1, help="timed training steps, paper config")
-    p.add_argument("--batch", type=int, default=2, help="training batch, cpu config")
+    p.add_argument("--batch", type=int, default=8, help="training batch, cpu config (the paper: 8)")
     p.add_argument("--paper-batch", type=int, default=1, help="training batch, paper config (paper: 8)")
     p.add_argument("--infer-steps", type=int, default=3, help="timed select_action calls per model")
     p.add_argument("--device", default="cpu")
@@ -115,8 +134,8 @@ def main(argv: list[str]) -> None:
     configs = ["cpu"] if args.skip_paper else ["cpu", "paper"]
     results: dict[str, dict] = {n: {} for n in names}
     for config in configs:
-        for name in names:
-            results[name][config] = bench_model(name, config, args, device)
+        for name, r in bench_config(names, config, args, device).items():
+            results[name][config] = r
     if "act" in results:
         for name in names:
             for config in configs:
@@ -128,7 +147,9 @@ def main(argv: list[str]) -> None:
         "device": torch.cuda.get_device_name(device) if device.type == "cuda" else "cpu",
         "torch_threads": torch.get_num_threads(),
         "omp_num_threads": os.environ.get("OMP_NUM_THREADS"),
-        "configs": {c: {"overrides": CONFIGS[c][0], "image_hw": CONFIGS[c][1], "cameras": CAMERAS} for c in configs},
+        "configs": {
+            c: {"overrides": CONFIGS[c][0], "image_hw": CONFIGS[c][1], "cameras": CAMERAS} for c in configs
+        },
         "defaults": dataclasses.asdict(ModelConfig(camera_names=CAMERAS)),
         "models": results,
     }

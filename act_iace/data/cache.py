@@ -32,9 +32,11 @@ log = logging.getLogger(__name__)
 DEFAULT_MEMORY_BUDGET = 8 * 1024**3  # bytes of frames kept in RAM before switching to a memmap file
 
 
-def _unlink_if_owner(path: Path, owner_pid: int) -> None:
+def _unlink_if_owner(path: Path, owner_pid: int, remove_dir: bool) -> None:
     if os.getpid() == owner_pid:
         path.unlink(missing_ok=True)
+        if remove_dir:
+            path.parent.rmdir()
 
 
 @dataclass(eq=False)
@@ -51,6 +53,7 @@ class EpisodeCache:
     offsets: np.ndarray  # (E + 1,) int64
     episode_attrs: list[dict[str, Any]] = field(default_factory=list)
     memmap_path: Path | None = None
+    memmap_dir_owned: bool = False  # the memmap's directory is a temporary one made by `build`
     build_seconds: float = 0.0
 
     @property
@@ -117,6 +120,7 @@ class EpisodeCache:
         offsets = np.concatenate([[0], np.cumsum([len(i) for i in obs_indices])]).astype(np.int64)
         shape = (int(offsets[-1]), len(cameras), height, width, 3)
         images, memmap_path = cls._allocate(shape, memory_budget_bytes, cache_dir)
+        memmap_dir_owned = memmap_path is not None and cache_dir is None
         jobs = [(e, c) for e in range(len(paths)) for c in range(len(cameras))]
 
         def decode(job: tuple[int, int]) -> None:
@@ -142,6 +146,7 @@ class EpisodeCache:
             offsets=offsets,
             episode_attrs=attrs,
             memmap_path=memmap_path,
+            memmap_dir_owned=memmap_dir_owned,
         )
         cache.build_seconds = time.perf_counter() - start
         return cache
@@ -164,7 +169,7 @@ class EpisodeCache:
 
     def __post_init__(self) -> None:
         if self.memmap_path is not None:  # the file lives as long as the cache object of the building process
-            weakref.finalize(self, _unlink_if_owner, self.memmap_path, os.getpid())
+            weakref.finalize(self, _unlink_if_owner, self.memmap_path, os.getpid(), self.memmap_dir_owned)
 
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()

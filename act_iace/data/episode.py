@@ -177,6 +177,10 @@ class EpisodeReader:
         node = self._h5[key]
         if node.dtype != np.uint8:
             raise self._error(key, f"expected uint8 images, got dtype {node.dtype}")
+        if len(node.shape) not in (2, 4):
+            raise self._error(
+                key, f"shape mismatch: expected (T, H, W, 3) or (T, L) JPEG rows, got {node.shape}"
+            )
         if node.shape[0] != self.length:
             raise self._error(key, f"length mismatch: {node.shape[0]} frames, {QPOS} has {self.length}")
         if self.compressed and len(node.shape) != 2:

@@ -39,24 +39,20 @@ class RunSpec:
         """Env seeds of the demos the run trained on (episode attrs ``seed``); None if unknown.
 
         Reads every ``episode_*.hdf5`` in ``task.dataset_dir`` (relative paths resolve against the
-        working directory, as in training) plus any existing file that ``split.json`` names; files
-        without a ``seed`` attribute (e.g. real-robot data) add nothing.
+        working directory, as in training) plus the files that ``split.json`` lists; files without a
+        ``seed`` attribute (e.g. real-robot data) add nothing.
         """
-        files = (
-            set(self.dataset_dir.glob("episode_*.hdf5"))
-            if self.dataset_dir and self.dataset_dir.is_dir()
-            else set()
-        )
+        ds = self.dataset_dir
+        files = set(ds.glob("episode_*.hdf5")) if ds is not None and ds.is_dir() else set()
         try:
-            split = json.loads((self.run_dir / "split.json").read_text())
-        except (OSError, json.JSONDecodeError):
-            split = {}
-        for names in split.values() if isinstance(split, dict) else []:
-            files |= (
-                {Path(n) for n in names if isinstance(n, str) and Path(n).is_file()}
-                if isinstance(names, list)
-                else set()
-            )
+            names = json.loads((self.run_dir / "split.json").read_text()).get("files", [])
+        except (OSError, json.JSONDecodeError, AttributeError):
+            names = []
+        for name in names if isinstance(names, list) else []:
+            for p in (Path(str(name)), (ds or Path(".")) / Path(str(name)).name):
+                if p.is_file():
+                    files.add(p)
+                    break
         if not files:
             return None
         import h5py

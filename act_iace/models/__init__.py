@@ -1,8 +1,8 @@
 """The model zoo: ACT and the per-arm IACE family (Motoda et al.), sharing every part they can.
 
-    from act_iace.models import MODELS, ModelConfig, build_model
-    model = build_model(ModelConfig(name="iace_split"))
-    out = model(qpos, images=images)          # out.actions (B, K, D)
+from act_iace.models import MODELS, ModelConfig, build_model
+model = build_model(ModelConfig(name="iace_split"))
+out = model(qpos, images=images)          # out.actions (B, K, D)
 """
 
 from __future__ import annotations

@@ -81,7 +81,8 @@ class ArmCoordinatedModel(ChunkModel):
     ) -> tuple[torch.Tensor, torch.Tensor]:
         """Run the IACE; returns the (tokens, positions) it contributes to decoder memory."""
         arm_tokens, arm_pos = [], []
-        for arm, (tokens, pos) in enumerate(local):
+        # "none": the IACE runs beside the local encoders on [CLS_G, qpos, scene] alone (see architecture.md).
+        for arm, (tokens, pos) in enumerate(local if self.cfg.iace_input != "none" else []):
             if self.cfg.iace_input == "cls":
                 tokens, pos = tokens[:, :1], pos[:, :1]
             arm_tokens.append(tokens)

@@ -73,7 +73,9 @@ class ResNet18Backbone(nn.Module):
         missing, unexpected = net.load_state_dict(state, strict=False)
         missing = [k for k in missing if not k.startswith("fc.")]
         if missing or unexpected:
-            raise ValueError(f"{path}: not a resnet18 state dict (missing {missing[:3]}, unexpected {unexpected[:3]})")
+            raise ValueError(
+                f"{path}: not a resnet18 state dict (missing {missing[:3]}, unexpected {unexpected[:3]})"
+            )
         return True
 
     def forward(self, images: torch.Tensor) -> torch.Tensor:

@@ -101,13 +101,15 @@ class ChunkModel(nn.Module):
         if (images is None) == (features is None):
             raise ValueError(f"{cfg.name}.forward: pass exactly one of images= or features=")
         if qpos.ndim != 2 or qpos.shape[1] != cfg.state_dim:
-            raise ValueError(f"{cfg.name}.forward: qpos must be (B, {cfg.state_dim}), got {tuple(qpos.shape)}")
+            raise ValueError(
+                f"{cfg.name}.forward: qpos must be (B, {cfg.state_dim}), got {tuple(qpos.shape)}"
+            )
         vis = images if images is not None else features
         name = "images" if images is not None else "features"
         if vis.ndim != 5 or vis.shape[:2] != (qpos.shape[0], len(cfg.camera_names)):
             raise ValueError(
-                f"{cfg.name}.forward: {name} must be (B={qpos.shape[0]}, N_cam={len(cfg.camera_names)}, C, H, W), "
-                f"got {tuple(vis.shape)}"
+                f"{cfg.name}.forward: {name} must be (B={qpos.shape[0]}, N_cam={len(cfg.camera_names)}, "
+                f"C, H, W), got {tuple(vis.shape)}"
             )
         if actions is not None and tuple(actions.shape) != (qpos.shape[0], cfg.chunk_size, cfg.state_dim):
             raise ValueError(

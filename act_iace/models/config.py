@@ -8,12 +8,13 @@ to ACT: hidden 512, feed-forward 3200, 8 heads, 4 encoder layers, chunk 100, KL 
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 DEFAULT_CAMERAS = ("cam_high", "cam_low", "cam_left_wrist", "cam_right_wrist")
 BACKBONES = ("resnet18",)
-IACE_INPUTS = ("tokens", "cls")
+IACE_INPUTS = ("tokens", "cls", "none")
 IACE_MEMORIES = ("all", "global")
 
 
@@ -34,7 +35,7 @@ class ModelConfig:
     dec_layers: int = 1  # every layer feeds the output; 1 == the function of ACT's 7-layer stack
     local_enc_layers: int = 4  # per-arm local encoders (iace_* / noiace_*)
     iace_layers: int = 2  # Inter-Arm Coordinated transformer Encoder (iace_* only)
-    iace_input: str = "tokens"  # "tokens": all local outputs enter the IACE; "cls": only CLS_L/CLS_R
+    iace_input: str = "tokens"  # local outputs entering the IACE: "tokens" all, "cls" CLS_L/CLS_R, "none"
     iace_memory: str = "all"  # "all": every IACE output token is decoder memory; "global": not arm copies
     dropout: float = 0.1
     pre_norm: bool = False
@@ -69,7 +70,9 @@ class ModelConfig:
                 f"ModelConfig.hidden_dim: {self.hidden_dim} is not divisible by nheads={self.nheads}"
             )
         if self.hidden_dim % 4:
-            raise ValueError(f"ModelConfig.hidden_dim: must be a multiple of 4 (2-D sine), got {self.hidden_dim}")
+            raise ValueError(
+                f"ModelConfig.hidden_dim: must be a multiple of 4 (2-D sine), got {self.hidden_dim}"
+            )
         if not 0.0 <= self.dropout < 1.0:
             raise ValueError(f"ModelConfig.dropout: must be in [0, 1), got {self.dropout!r}")
         if self.kl_weight < 0:
@@ -86,7 +89,9 @@ class ModelConfig:
         }
         for key, allowed in choices.items():
             if getattr(self, key) not in allowed:
-                raise ValueError(f"ModelConfig.{key}: unknown {getattr(self, key)!r}; known: {', '.join(allowed)}")
+                raise ValueError(
+                    f"ModelConfig.{key}: unknown {getattr(self, key)!r}; known: {', '.join(allowed)}"
+                )
 
     @property
     def right_dim(self) -> int:
@@ -111,7 +116,20 @@ class ModelConfig:
         return dataclasses.asdict(self)
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> ModelConfig:
+    def from_sections(cls, model: Mapping[str, Any], task: Mapping[str, Any]) -> ModelConfig:
+        """From the composed `model` section (its `optim` block is ignored) and `task` section
+        (`state_dim`, `cameras`), both as plain mappings (e.g. `OmegaConf.to_container(cfg.model)`)."""
+        for key in ("state_dim", "cameras"):
+            if key not in task:
+                raise ValueError(f"task config: {key}: missing (needed by the model config)")
+        data = {k: v for k, v in model.items() if k != "optim"}
+        for key in ("state_dim", "camera_names"):
+            if key in data:
+                raise ValueError(f"model config: {key}: comes from the task config, not conf/model")
+        return cls.from_dict({**data, "state_dim": task["state_dim"], "camera_names": list(task["cameras"])})
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> ModelConfig:
         """Build from a plain mapping; unknown keys are an error naming them."""
         known = {f.name for f in dataclasses.fields(cls)}
         unknown = sorted(set(data) - known)
@@ -121,7 +139,7 @@ class ModelConfig:
 
 
 def tiny_config(name: str, **overrides: Any) -> ModelConfig:
-    """A few-thousand-parameter transformer (random-init backbone) for tests of any layer above models."""
+    """Tiny transformer (hidden 32, 1-2 layers, chunk 6) on a random-init full ResNet18, for fast tests."""
     base: dict[str, Any] = dict(
         name=name, hidden_dim=32, dim_feedforward=64, nheads=2, enc_layers=1, dec_layers=2,
         local_enc_layers=1, iace_layers=1, chunk_size=6, dropout=0.0, pretrained_backbone=False,

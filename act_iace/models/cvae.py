@@ -37,7 +37,9 @@ class CVAEEncoder(nn.Module):
         )
         mask = None
         if is_pad is not None:
-            mask = torch.cat((torch.zeros(b, 2, dtype=torch.bool, device=is_pad.device), is_pad.bool()), dim=1)
+            mask = torch.cat(
+                (torch.zeros(b, 2, dtype=torch.bool, device=is_pad.device), is_pad.bool()), dim=1
+            )
         out = self.encoder(tokens, self.pos[:, : tokens.shape[1]], key_padding_mask=mask)
         mu, logvar = self.to_latent(out[:, 0]).chunk(2, dim=-1)
         return mu, logvar

@@ -11,7 +11,7 @@ def masked_l1(pred: torch.Tensor, target: torch.Tensor, is_pad: torch.Tensor | N
     Unlike ACT, padded steps are excluded from the denominator too, so a short episode's tail does not
     dilute its loss.
     """
-    err = (pred - target).abs()
+    err = (pred.float() - target.float()).abs()  # float32 even under bf16 autocast
     if is_pad is None:
         return err.mean()
     valid = (~is_pad.bool()).unsqueeze(-1).to(err.dtype)
@@ -21,5 +21,6 @@ def masked_l1(pred: torch.Tensor, target: torch.Tensor, is_pad: torch.Tensor | N
 
 def gaussian_kl(mu: torch.Tensor, logvar: torch.Tensor) -> torch.Tensor:
     """KL(N(mu, exp(logvar)) || N(0, I)), summed over latent dims, averaged over the batch. (B, L) -> ()."""
+    mu, logvar = mu.float(), logvar.float()
     per_dim = -0.5 * (1.0 + logvar - mu.pow(2) - logvar.exp())
     return per_dim.sum(dim=-1).mean()

@@ -27,7 +27,10 @@ class Segment(nn.Module):
     def forward(
         self, specials: list[torch.Tensor], cam_tokens: torch.Tensor, cam_pos: torch.Tensor
     ) -> tuple[torch.Tensor, torch.Tensor]:
-        """specials: list of (B, E); cam_tokens (B, M, E); cam_pos (1, M, E) -> tokens (B, L, E), pos (1, L, E)."""
+        """specials: list of (B, E); cam_tokens (B, M, E); cam_pos (1, M, E).
+
+        Returns tokens (B, L, E) and pos (1, L, E), L = CLS + len(specials) + M.
+        """
         b = cam_tokens.shape[0]
         head = [t.unsqueeze(1) for t in specials]
         if self.cls is not None:

@@ -46,17 +46,27 @@ def model_summary(cfg: ModelConfig, image_hw: tuple[int, int] = (480, 640), batc
     }
 
 
-def summary_table(base: ModelConfig | None = None, image_hw: tuple[int, int] = (480, 640)) -> list[dict[str, Any]]:
+def summary_table(
+    base: ModelConfig | None = None, image_hw: tuple[int, int] = (480, 640)
+) -> list[dict[str, Any]]:
     base = base or ModelConfig(pretrained_backbone=False)
     return [model_summary(dataclasses.replace(base, name=name), image_hw) for name in MODELS]
 
 
+COLUMNS = (
+    ("model", "model", "{}"),
+    ("params (M)", "params_M", "{:.2f}"),
+    ("transformer params (M)", "params_transformer_M", "{:.2f}"),
+    ("GFLOPs inference", "gflops_inference", "{:.1f}"),
+    ("GFLOPs train forward", "gflops_train_forward", "{:.1f}"),
+    ("of which backbone", "gflops_backbone", "{:.1f}"),
+    ("transformer (inference)", "gflops_transformer_inference", "{:.1f}"),
+)
+
+
 def format_table(rows: list[dict[str, Any]]) -> str:
-    head = "| model | params (M) | transformer params (M) | GFLOPs inference | GFLOPs train fwd | of which backbone | transformer (inference) |"
-    lines = [head, "|---|---:|---:|---:|---:|---:|---:|"]
+    """Markdown table of `summary_table` rows."""
+    lines = ["| " + " | ".join(c[0] for c in COLUMNS) + " |", "|---" + "|---:" * (len(COLUMNS) - 1) + "|"]
     for r in rows:
-        lines.append(
-            f"| {r['model']} | {r['params_M']:.2f} | {r['params_transformer_M']:.2f} | {r['gflops_inference']:.1f} | "
-            f"{r['gflops_train_forward']:.1f} | {r['gflops_backbone']:.1f} | {r['gflops_transformer_inference']:.1f} |"
-        )
+        lines.append("| " + " | ".join(fmt.format(r[key]) for _, key, fmt in COLUMNS) + " |")
     return "\n".join(lines)

@@ -77,7 +77,9 @@ class Policy(nn.Module):
         for name in NORM_FIELDS:
             value = torch.as_tensor(np.asarray(getattr(norm_stats, name), dtype=np.float32))
             if value.shape != (model_cfg.state_dim,):
-                raise ValueError(f"NormStats.{name}: shape {tuple(value.shape)}, expected ({model_cfg.state_dim},)")
+                raise ValueError(
+                    f"NormStats.{name}: shape {tuple(value.shape)}, expected ({model_cfg.state_dim},)"
+                )
             # Non-persistent: policy.json is the single source of the statistics.
             self.register_buffer(name, value, persistent=False)
         self.ensembler = TemporalEnsembler(model_cfg.chunk_size, model_cfg.state_dim, self.execution.k)
@@ -146,13 +148,18 @@ class Policy(nn.Module):
     def select_action(self, obs: dict[str, Any]) -> np.ndarray:
         """One observation (batch of 1) -> the action (D,) float32 to execute now, in raw units."""
         ex = self.execution
+        n = 1 if ex.mode == "ensemble" else ex.n_steps or self.model_cfg.chunk_size
+        if self._step % n == 0:
+            chunk = self.predict_chunk(obs)
+            if chunk.shape[0] != 1:
+                raise ValueError(
+                    f"Policy.select_action: obs must hold one observation, got a batch of {chunk.shape[0]}"
+                )
+            self._chunk = chunk[0]
         if ex.mode == "ensemble":
-            self.ensembler.add(self.predict_chunk(obs)[0])
+            self.ensembler.add(self._chunk)
             action = self.ensembler.pop()
         else:
-            n = ex.n_steps or self.model_cfg.chunk_size
-            if self._step % n == 0:
-                self._chunk = self.predict_chunk(obs)[0]
             action = self._chunk[self._step % n]
         self._step += 1
         return action.float().cpu().numpy()
@@ -180,7 +187,9 @@ class Policy(nn.Module):
 
     @classmethod
     def load(
-        cls, directory: str | os.PathLike, map_location: str | torch.device = "cpu",
+        cls,
+        directory: str | os.PathLike,
+        map_location: str | torch.device = "cpu",
         execution: ExecutionConfig | None = None,
     ) -> Policy:
         """Rebuild from `save`; `execution` overrides the saved execution config."""

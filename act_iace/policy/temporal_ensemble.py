@@ -21,7 +21,9 @@ import torch
 class TemporalEnsembler:
     def __init__(self, chunk_size: int, action_dim: int, k: float = 0.01) -> None:
         if chunk_size < 1 or action_dim < 1:
-            raise ValueError(f"TemporalEnsembler: chunk_size and action_dim must be >= 1, got {chunk_size}, {action_dim}")
+            raise ValueError(
+                f"TemporalEnsembler: chunk_size and action_dim must be >= 1, got {chunk_size}, {action_dim}"
+            )
         self.chunk_size, self.action_dim, self.k = chunk_size, action_dim, float(k)
         self._weighted_sum: torch.Tensor | None = None
         self._weight_sum: torch.Tensor | None = None
@@ -42,7 +44,8 @@ class TemporalEnsembler:
         """Register a chunk (K, D) predicted at the current step: chunk[j] is for step now + j."""
         if tuple(chunk.shape) != (self.chunk_size, self.action_dim):
             raise ValueError(
-                f"TemporalEnsembler.add: chunk must be ({self.chunk_size}, {self.action_dim}), got {tuple(chunk.shape)}"
+                f"TemporalEnsembler.add: chunk must be ({self.chunk_size}, {self.action_dim}), "
+                f"got {tuple(chunk.shape)}"
             )
         if self._weighted_sum is None:
             self._allocate(chunk)

@@ -11,12 +11,14 @@ from __future__ import annotations
 
 import contextlib
 import math
+import random
 import time
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import torch
 from torch import nn
 from torch.nn.parallel import DistributedDataParallel
@@ -35,6 +37,13 @@ from act_iace.training.run_config import RunConfig
 from act_iace.training.run_dir import RunDir
 from act_iace.training.sampler import ResumableSampler
 from act_iace.training.state_io import rng_state, set_rng_state
+
+
+def seed_everything(seed: int) -> None:
+    """Seed python, numpy and torch (CPU and CUDA) global generators."""
+    random.seed(seed)
+    np.random.seed(seed % 2**32)
+    torch.manual_seed(seed)
 
 
 class NonFiniteLossError(RuntimeError):
@@ -68,7 +77,7 @@ class Trainer:
     ) -> None:
         self.cfg, self.dir, self.ctx, self.hooks = cfg, run_dir, ctx, list(hooks)
         t = cfg.train
-        torch.manual_seed(cfg.seed)
+        seed_everything(cfg.seed)
         torch.backends.cudnn.benchmark = not t.deterministic
         resume_from = resolve_checkpoint(run_dir.last) if cfg.resume else None
         self.data: TrainData = build_data(cfg, run_dir.root if resume_from else None)
@@ -110,7 +119,7 @@ class Trainer:
         if resume_from is not None:
             self._load_train_state(resume_from)
         if resume_from is None:  # the training stream of each rank, independent of how many inits ran
-            torch.manual_seed(cfg.seed + 1 + 1000003 * ctx.rank)
+            seed_everything(cfg.seed + 1 + 1000003 * ctx.rank)
         self.logger = MetricsLogger(run_dir, ctx.is_main, purge_step=self.progress.step if resume_from else None)
 
     # ---- data ----------------------------------------------------------------------------------
@@ -168,7 +177,7 @@ class Trainer:
         if self.progress.world_size != self.ctx.world_size or len(rngs) != self.ctx.world_size:
             # another world size splits the data differently: restart the interrupted epoch's remainder fresh
             self.progress.epoch_pos, self.progress.world_size = 0, self.ctx.world_size
-            torch.manual_seed(self.cfg.seed + 1 + 1000003 * self.ctx.rank + self.progress.step)
+            seed_everything(self.cfg.seed + 1 + 1000003 * self.ctx.rank + self.progress.step)
         else:
             set_rng_state(rngs[self.ctx.rank])
 

@@ -11,7 +11,7 @@ enc_layers: 4                   # ACT encoder depth; also the CVAE encoder depth
 dec_layers: 1                   # every layer feeds the output; 1 == what ACT's 7-layer stack computes
 local_enc_layers: 4             # per-arm local encoders (unused by act)
 iace_layers: 2                  # IACE depth (iace_* only)
-iace_input: tokens              # tokens | cls: which local outputs enter the IACE
+iace_input: tokens              # tokens | cls | none: which local outputs enter the IACE
 iace_memory: all                # all | global: which IACE outputs the decoders read
 dropout: 0.1
 pre_norm: false

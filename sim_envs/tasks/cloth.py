@@ -203,7 +203,7 @@ class GraspAid:
     region_x: tuple[float, float] = (0.10, 0.175)  # along the fingers, gripper_link frame (m)
     region_y: float = 0.03  # half-width across the pads
     region_z: float = 0.032  # half-height of the pads
-    max_vertices: int = 2
+    max_vertices: int = 4  # enough to take both layers of a folded corner
 
     def update(self, model: mujoco.MjModel, data: mujoco.MjData, flex: FlexHandle) -> None:
         verts = None

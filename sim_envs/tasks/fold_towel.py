@@ -102,6 +102,7 @@ class FoldTowel(ClothTask):
         mid = 0.5 * (a + b)
         apex_dir = np.append((b - mid)[:2] / np.linalg.norm((b - mid)[:2]), 0.0)
         drop = b + 0.006 * apex_dir + g + up * 0.004
+        over = b + 0.25 * (a - b)  # 3/4 of the way over: high enough that the sheet falls flat behind it
         plan = Plan()
         plan.left.extend(
             [
@@ -109,18 +110,19 @@ class FoldTowel(ClothTask):
                 Waypoint(1.2, a + g, ql, 1.0, jitter=0.0),
                 Waypoint(1.5, a + g, ql, 0.0, jitter=0.0),
                 Waypoint(1.7, a + g + up * 0.01, ql, 0.0, jitter=0.0),
-                Waypoint(2.6, mid + g + up * 0.13, ql, 0.0, jitter=0.5),
-                Waypoint(3.5, drop, ql, 0.0, jitter=0.0),
-                Waypoint(3.8, drop, ql, 1.0, jitter=0.0),
-                Waypoint(4.2, drop + up * 0.08, ql, 1.0),
-                Waypoint(4.8, mid - 0.12 * apex_dir + g + up * 0.15, ql, 1.0),
+                Waypoint(2.5, mid + g + up * 0.16, ql, 0.0, jitter=0.5),
+                Waypoint(3.1, over + g + up * 0.09, ql, 0.0, jitter=0.3),
+                Waypoint(3.6, drop, ql, 0.0, jitter=0.0),
+                Waypoint(3.9, drop, ql, 1.0, jitter=0.0),
+                Waypoint(4.3, drop + up * 0.08, ql, 1.0),
+                Waypoint(4.9, mid - 0.12 * apex_dir + g + up * 0.15, ql, 1.0),
             ]
         )
         hold = b + g + up * 0.004
         target = hold + DRAG * apex_dir
         plan.right.extend(
             [
-                Waypoint(4.0, hold + up * 0.10, qr, 1.0),
+                Waypoint(4.1, hold + up * 0.10, qr, 1.0),
                 Waypoint(4.6, hold, qr, 1.0, jitter=0.0),
                 Waypoint(4.9, hold, qr, 0.0, jitter=0.0),
                 Waypoint(5.1, hold, qr, 0.0, jitter=0.0),

@@ -51,7 +51,7 @@ class HandoverCan(Task):
     name = "handover_can"
     kind = "async"
     stages = ("grasp", "handover", "place")
-    episode_len = 400
+    episode_len = 450
 
     def sample_state(self, rng: np.random.Generator) -> dict[str, np.ndarray]:
         cx = rng.uniform(*CAN_XY_RANGE[0])
@@ -79,7 +79,9 @@ class HandoverCan(Task):
         place = bool(reached.get("handover")) and upright and on_table and off < PLACE_RADIUS_M and free
         return {"grasp": bool(grasp), "handover": bool(handover), "place": bool(place)}
 
-    def demo_plan(self, env: SimEnv, state: dict[str, np.ndarray], rng: np.random.Generator, noise: float) -> Plan:
+    def demo_plan(
+        self, env: SimEnv, state: dict[str, np.ndarray], rng: np.random.Generator, noise: float
+    ) -> Plan:
         can = np.asarray(state["can_joint"][:3], float)
         target = np.array([state["can_target_x"][0], state["can_target_y"][0], CAN_HALF_HEIGHT])
         up = np.array([0.0, 0.0, 1.0])
@@ -92,6 +94,7 @@ class HandoverCan(Task):
         place_l = target + SIDE_GRASP + up * 0.004  # release a few mm above the table
         right = [
             Waypoint(0.8, grip_r + up * 0.12, top, 1.0),
+            Waypoint(1.1, grip_r + up * 0.04, top, 1.0, jitter=0.0),  # straight down from here
             Waypoint(1.4, grip_r, top, 1.0, jitter=0.0),
             Waypoint(1.7, grip_r, top, 0.0, jitter=0.0),
             Waypoint(1.9, grip_r, top, 0.0, jitter=0.0),
@@ -104,6 +107,7 @@ class HandoverCan(Task):
         ]
         left = [
             Waypoint(2.4, at_hand_l + np.array([-0.135, 0.0, 0.0]), side, 1.0),
+            Waypoint(2.9, at_hand_l + np.array([-0.06, 0.0, 0.0]), side, 1.0, jitter=0.0),  # straight in
             Waypoint(3.4, at_hand_l, side, 1.0, jitter=0.0),
             Waypoint(3.9, at_hand_l, side, 0.0, jitter=0.0),
             Waypoint(4.8, at_hand_l, side, 0.0, jitter=0.0),

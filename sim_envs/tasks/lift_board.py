@@ -80,7 +80,9 @@ class LiftBoard(Task):
         level = xmat[2, 2] > LEVEL_COS
         return {"grasp": bool(grasp), "lift": bool(reached.get("grasp")) and bool(high and level)}
 
-    def demo_plan(self, env: SimEnv, state: dict[str, np.ndarray], rng: np.random.Generator, noise: float) -> Plan:
+    def demo_plan(
+        self, env: SimEnv, state: dict[str, np.ndarray], rng: np.random.Generator, noise: float
+    ) -> Plan:
         centre = np.asarray(state["board_joint"][:3], float)
         w, z = state["board_joint"][3], state["board_joint"][6]
         yaw = 2.0 * np.arctan2(z, w)

@@ -66,7 +66,9 @@ class OpenLid(Task):
         clear = pos[2] > LID_REST_Z + LIFT_M and not env.touching("lid", POT_GEOMS)
         return {"grasp": bool(grasp), "lift": bool(reached.get("grasp")) and bool(clear and level)}
 
-    def demo_plan(self, env: SimEnv, state: dict[str, np.ndarray], rng: np.random.Generator, noise: float) -> Plan:
+    def demo_plan(
+        self, env: SimEnv, state: dict[str, np.ndarray], rng: np.random.Generator, noise: float
+    ) -> Plan:
         centre = np.asarray(state["lid_joint"][:3], float)
         w, z = state["lid_joint"][3], state["lid_joint"][6]
         yaw = 2.0 * np.arctan2(z, w)

@@ -13,7 +13,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from sim_envs.demo import Plan, Waypoint, down_quat, quat_from_axes
+from sim_envs.demo import Plan, Waypoint, quat_from_axes
 from sim_envs.scene import finger_geoms
 from sim_envs.task import Task
 

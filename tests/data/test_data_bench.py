@@ -10,7 +10,19 @@ from act_iace.bench import data as bench_data
 def test_bench_data_smoke(capsys):
     args = "--episodes 2 --length 8 --height 48 --width 64 --image-size 24 32 --batch-size 2 --workers 0"
     bench_data.main(
-        [*args.split(), "--warmup", "1", "--batches", "2", "--naive-batches", "2", "--chunk-size", "3"]
+        [
+            *args.split(),
+            "--warmup",
+            "1",
+            "--batches",
+            "2",
+            "--naive-batches",
+            "2",
+            "--chunk-size",
+            "3",
+            "--rounds",
+            "1",
+        ]
     )
     out = json.loads(capsys.readouterr().out)
     assert out["benchmark"] == "data" and out["cache_frames"] == 8

@@ -56,6 +56,12 @@ def test_memmap_when_over_budget(episode_dir, tmp_path):
     del mapped, clone
     gc.collect()
     assert not path.exists()  # deleted with the building process's cache
+    temp = _build(episode_dir, memory_budget_bytes=1000)  # no cache_dir: a temporary directory
+    temp_dir = temp.memmap_path.parent
+    assert temp_dir.is_dir() and temp_dir != tmp_path / "cache"
+    del temp
+    gc.collect()
+    assert not temp_dir.exists()
 
 
 def test_pickled_in_memory_cache_shares_frames(episode_dir):
@@ -111,8 +117,13 @@ def test_chunk_dataset_samples(episode_dir):
     assert cache.images[6].any()
 
 
-def test_build_datasets_and_loader(episode_dir):
-    bundle = build_datasets(episode_dir, CAMS, (12, 16), chunk_size=5, val_fraction=0.4, seed=0, workers=1)
+@pytest.mark.parametrize("budget", [1 << 30, 1000])  # in memory / memory-mapped
+def test_build_datasets_and_loader(episode_dir, tmp_path, budget):
+    bundle = build_datasets(
+        episode_dir, CAMS, (12, 16), chunk_size=5, val_fraction=0.4, seed=0, workers=1,
+        memory_budget_bytes=budget, cache_dir=tmp_path / "cache",
+    )  # fmt: skip
+    assert (bundle.cache.memmap_path is not None) == (budget == 1000)
     assert len(bundle.split.val) == 2 and sorted(bundle.split.train + bundle.split.val) == list(range(5))
     assert len(bundle.train) + len(bundle.val) == 31
     train_q = np.concatenate(bundle.cache.qpos_of(bundle.split.train))

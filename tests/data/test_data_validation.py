@@ -54,13 +54,31 @@ CASES = {
         "act_sim",
         lambda f: _replace(f, "/observations/images/top", np.zeros((12, 24, 32), np.uint8)),
         "/observations/images/top",
-        "shape mismatch: expected (T, H, W, 3), got (12, 24, 32)",
+        "shape mismatch: expected (T, H, W, 3) or (T, L) JPEG rows, got (12, 24, 32)",
+    ),
+    "image_rgba": (
+        "act_sim",
+        lambda f: _replace(f, "/observations/images/top", np.zeros((12, 24, 32, 4), np.uint8)),
+        "/observations/images/top",
+        "shape mismatch: expected (T, H, W, 3), got (12, 24, 32, 4)",
     ),
     "compressed_image_4d": (
         "compressed",
         lambda f: _replace(f, "/observations/images/cam_high", np.zeros((12, 24, 32, 3), np.uint8)),
         "/observations/images/cam_high",
         "attrs compress=True needs (T, L) JPEG rows",
+    ),
+    "image_1d": (
+        "real_aloha",
+        lambda f: _replace(f, "/observations/images/cam_low", np.zeros(12, np.uint8)),
+        "/observations/images/cam_low",
+        "shape mismatch: expected (T, H, W, 3) or (T, L) JPEG rows, got (12,)",
+    ),
+    "rows_without_compress_attr": (
+        "compressed",
+        lambda f: f.attrs.__delitem__("compress"),
+        "/observations/images/cam_high",
+        "(2-D rows look like JPEG data: attrs['compress'] missing?)",
     ),
     "image_float": (
         "act_sim",

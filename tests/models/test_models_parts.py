@@ -23,8 +23,9 @@ CONF = Path(__file__).resolve().parents[2] / "conf" / "model"
 @pytest.mark.parametrize(
     "override,field",
     [({"hidden_dim": 30, "nheads": 4}, "hidden_dim"), ({"chunk_size": 0}, "chunk_size"),
-     ({"arm_dim": 14}, "arm_dim"), ({"iace_memory": "x"}, "iace_memory"), ({"camera_names": []}, "camera_names"),
-     ({"dropout": 1.5}, "dropout"), ({"backbone": "resnet50"}, "backbone")],
+     ({"arm_dim": 14}, "arm_dim"), ({"iace_memory": "x"}, "iace_memory"),
+     ({"camera_names": []}, "camera_names"), ({"dropout": 1.5}, "dropout"),
+     ({"backbone": "resnet50"}, "backbone")],
 )  # fmt: skip
 def test_config_errors_name_the_field(override: dict, field: str) -> None:
     with pytest.raises(ValueError, match=rf"^ModelConfig\.{field}: "):
@@ -43,8 +44,16 @@ def test_model_yaml_matches_config_fields(name: str) -> None:
     assert set(data) == fields | {"optim"}
     assert data["name"] == name
     assert data["optim"] == {"lr": 1e-5, "lr_backbone": 1e-5, "weight_decay": 1e-4}
-    cfg = ModelConfig(**{k: v for k, v in data.items() if k != "optim"})
-    assert (cfg.hidden_dim, cfg.dim_feedforward, cfg.nheads, cfg.chunk_size, cfg.kl_weight) == (512, 3200, 8, 100, 10)
+    task = {"name": "t", "state_dim": 14, "cameras": ["cam_high", "cam_left_wrist", "cam_right_wrist"]}
+    cfg = ModelConfig.from_sections(data, task)
+    assert cfg.camera_names == task["cameras"] and cfg.name == name
+    assert (cfg.hidden_dim, cfg.dim_feedforward, cfg.nheads, cfg.chunk_size, cfg.kl_weight) == (
+        512,
+        3200,
+        8,
+        100,
+        10,
+    )
 
 
 def test_masked_l1_ignores_padded_steps() -> None:
@@ -97,9 +106,10 @@ def test_backbone_normalises_and_freezes() -> None:
     backbone = ResNet18Backbone(tiny_config("act", freeze_backbone=True))
     assert not any(p.requires_grad for p in backbone.parameters())
     x = torch.rand(1, 3, 64, 64)
-    manual = backbone.body((x - torch.tensor([0.485, 0.456, 0.406]).view(1, 3, 1, 1)) / torch.tensor(
-        [0.229, 0.224, 0.225]
-    ).view(1, 3, 1, 1))
+    manual = backbone.body(
+        (x - torch.tensor([0.485, 0.456, 0.406]).view(1, 3, 1, 1))
+        / torch.tensor([0.229, 0.224, 0.225]).view(1, 3, 1, 1)
+    )
     torch.testing.assert_close(backbone(x), manual)
     assert backbone(x).shape == (1, 512, 2, 2)
 

@@ -48,7 +48,9 @@ def test_forward_backward(name: str) -> None:
     assert out.actions.shape == (B, 6, D)
     assert out.mu.shape == out.logvar.shape == (B, 32)
     (out.actions.square().mean() + out.mu.square().mean()).backward()
-    no_grad = {n for n, p in model.named_parameters() if p.requires_grad and (p.grad is None or not p.grad.any())}
+    no_grad = {
+        n for n, p in model.named_parameters() if p.requires_grad and (p.grad is None or not p.grad.any())
+    }
     # DETR/ACT decoders start from tgt = 0: layer 0's self-attention then mixes identical (zero) values, so
     # its q/k weights never matter and its out_proj/norm1 see zeros until the biases move. Nothing else.
     expected = {
@@ -78,7 +80,9 @@ def test_cached_features_equal_images(name: str, zoo) -> None:
     model, x = zoo[name], inputs(2)
     feats = model.image_features(x["images"])
     assert feats.shape == (B, 4, 512, 1, 2)
-    torch.testing.assert_close(model(x["qpos"], features=feats).actions, model(x["qpos"], images=x["images"]).actions)
+    torch.testing.assert_close(
+        model(x["qpos"], features=feats).actions, model(x["qpos"], images=x["images"]).actions
+    )
 
 
 def test_use_vae_false_has_no_cvae() -> None:
@@ -141,7 +145,10 @@ LW, RW = CAMS.index("cam_left_wrist"), CAMS.index("cam_right_wrist")
 def test_noiace_split_arms_are_independent(use_vae: bool) -> None:
     """z = 0 at inference (or no CVAE): the left chunk sees no right wrist / right qpos, and vice versa."""
     model = build_model(tiny_config("noiace_split", use_vae=use_vae)).eval()
-    for out, other_q, other_cam, own_q, own_cam in ((LEFT, RIGHT, RW, LEFT, LW), (RIGHT, LEFT, LW, RIGHT, RW)):
+    for out, other_q, other_cam, own_q, own_cam in (
+        (LEFT, RIGHT, RW, LEFT, LW),
+        (RIGHT, LEFT, LW, RIGHT, RW),
+    ):
         gq, gi = _input_grads(model, out)
         assert torch.count_nonzero(gq[:, other_q]) == 0
         assert torch.count_nonzero(gi[:, other_cam]) == 0
@@ -192,3 +199,12 @@ def test_every_decoder_layer_changes_the_output(name: str, zoo) -> None:
                     p.add_(0.5 * torch.randn_like(p))
             out = perturbed(x["qpos"], images=x["images"]).actions
             assert (out - ref).abs().max() > 1e-3, f"decoder {d} layer {i} does not reach the output"
+
+
+def test_parallel_iace_reading_couples_only_through_state_and_scene() -> None:
+    """iace_input="none": the IACE never reads the local encoders, so the left chunk sees the right qpos (via
+    the IACE's 14-d qpos token) but not the right wrist camera."""
+    model = build_model(tiny_config("iace_split", iace_input="none")).eval()
+    gq, gi = _input_grads(model, LEFT)
+    assert gq[:, RIGHT].abs().sum() > 0
+    assert torch.count_nonzero(gi[:, RW]) == 0

@@ -83,7 +83,9 @@ def test_loss_parts_and_normalisation() -> None:
     loss, parts = policy.compute_loss(x)
     assert set(parts) == {"l1", "kl", "loss"}
     torch.testing.assert_close(loss, parts["l1"] + 10.0 * parts["kl"])
-    qpos_n = (x["qpos"] - torch.from_numpy(policy.norm_stats.qpos_mean)) / torch.from_numpy(policy.norm_stats.qpos_std)
+    qpos_n = (x["qpos"] - torch.from_numpy(policy.norm_stats.qpos_mean)) / torch.from_numpy(
+        policy.norm_stats.qpos_std
+    )
     act_n = (x["action"] - policy.action_mean) / policy.action_std
     out = policy.model(qpos_n, images=x["images"].float() / 255, actions=act_n, is_pad=x["is_pad"])
     valid = ~x["is_pad"]
@@ -155,3 +157,10 @@ def test_execution_config_errors() -> None:
         ExecutionConfig(mode="bogus")
     with pytest.raises(ValueError, match="ExecutionConfig.n_steps: 7 exceeds chunk_size=6"):
         make_policy("act", mode="chunk", n_steps=7)
+
+
+def test_select_action_refuses_a_batch() -> None:
+    policy = make_policy("act")
+    x = batch(0, b=2)
+    with pytest.raises(ValueError, match="select_action: obs must hold one observation, got a batch of 2"):
+        policy.select_action({"qpos": x["qpos"], "images": x["images"]})

@@ -67,7 +67,7 @@ def test_resume_after_sigkill_matches_an_uninterrupted_run(tiny_dataset: Path, t
 
 
 def test_ddp_two_ranks_end_with_identical_weights(tiny_dataset: Path, tmp_path: Path):
-    cmd = [sys.executable, "-m", "torch.distributed.run", "--nproc_per_node=2", "--master_port=0",
+    cmd = [sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc_per_node=2",
            str(REPO / "tests/training/ddp_worker.py"), str(tiny_dataset), str(tmp_path)]
     proc = subprocess.run(cmd, cwd=tmp_path, env=ENV, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr[-4000:]
@@ -75,12 +75,10 @@ def test_ddp_two_ranks_end_with_identical_weights(tiny_dataset: Path, tmp_path: 
     _assert_same_tensors(w0, w1)
     o0, o1 = (json.loads((tmp_path / f"rank{r}.json").read_text()) for r in (0, 1))
     assert o0["world_size"] == o1["world_size"] == 2
-    assert not set(o0["order"]) & set(o1["order"]) or len(o0["order"]) * 2 > 20  # disjoint shares (+ padding)
-    # they trained: weights moved away from a fresh init of the same seed
-    saved = load_file(tmp_path / "run/checkpoints/last/policy.safetensors")
-    _assert_same_tensors(saved, w0)
-    info = json.loads((tmp_path / "run/run.json").read_text()) if (tmp_path / "run/run.json").exists() else {}
-    assert info == {}  # the worker uses the Trainer directly; run.json is train.py's job
+    assert not set(o0["order"]) & set(o1["order"])  # each rank trains on its own share of the data
+    assert sorted(o0["order"] + o1["order"]) == list(range(20))  # 2 train episodes x 10 frames
+    # rank 0 alone writes checkpoints; they hold the synchronised weights
+    _assert_same_tensors(load_file(tmp_path / "run/checkpoints/last/policy.safetensors"), w0)
 
 
 def test_joblib_multirun_grid(tiny_dataset: Path, tmp_path: Path, run_train, find_runs):

@@ -1,0 +1,127 @@
+"""Evaluation benchmark: rollout episodes/min with 2 workers vs 1, and per-step policy latency per model.
+
+    python -m act_iace.bench eval [--episodes 4] [--max-steps 60] [--latency-configs paper,cpu]
+                                  [--device cuda]
+
+Throughput: the same tiny run (random `cpu`-profile weights: speed does not depend on success) is
+evaluated on `--task` with 1 and then 2 worker processes, same seeds and steps; ratio = 2 / 1.
+Latency: `Policy.select_action` at batch 1 in temporal-ensembling mode (forward + ensembling), per model,
+at the paper config (hidden 512, ff 3200, chunk 100, 4 cameras 480x640) and the `cpu` profile (hidden 256,
+ff 1024, chunk 50, 3 cameras 96x128); real time at 25 Hz means < 40 ms per step. Prints one JSON object.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+import yaml
+
+from act_iace.data.normalize import NormStats
+from act_iace.evaluation.latency import summarize_ms
+from act_iace.evaluation.rollout import EvalSettings, evaluate
+from act_iace.models import MODELS, ModelConfig
+from act_iace.policy import ExecutionConfig, Policy
+
+CAMS4 = ["cam_high", "cam_low", "cam_left_wrist", "cam_right_wrist"]
+CAMS3 = ["cam_high", "cam_left_wrist", "cam_right_wrist"]
+CONFIGS = {
+    "paper": ({}, CAMS4, (480, 640)),
+    "cpu": (dict(hidden_dim=256, dim_feedforward=1024, enc_layers=4, local_enc_layers=2, iace_layers=2,
+                 chunk_size=50, freeze_backbone=True), CAMS3, (96, 128)),
+}  # fmt: skip
+
+
+def _stats(dim: int = 14) -> NormStats:
+    z, o = np.zeros(dim, np.float32), np.ones(dim, np.float32)
+    return NormStats(qpos_mean=z, qpos_std=o, action_mean=z, action_std=o)
+
+
+def _policy(name: str, config: str, device: str) -> tuple[Policy, list[str], tuple[int, int]]:
+    kw, cams, hw = CONFIGS[config]
+    cfg = ModelConfig(name=name, camera_names=cams, pretrained_backbone=False, **kw)
+    return (
+        Policy(cfg, _stats(), ExecutionConfig("ensemble"), load_pretrained=False).to(device).eval(),
+        cams,
+        hw,
+    )
+
+
+def latency(name: str, config: str, steps: int, device: str) -> dict:
+    policy, cams, hw = _policy(name, config, device)
+    g = torch.Generator().manual_seed(0)
+    images = torch.randint(0, 256, (1, len(cams), 3, *hw), dtype=torch.uint8, generator=g)
+    obs = {"qpos": torch.randn(1, 14, generator=g), "images": images}
+    policy.reset()
+    times = []
+    with torch.inference_mode():
+        for i in range(steps + 2):  # two warm-up steps
+            t0 = time.perf_counter()
+            policy.select_action(obs)
+            if device.startswith("cuda"):
+                torch.cuda.synchronize()
+            if i >= 2:
+                times.append((time.perf_counter() - t0) * 1e3)
+    return summarize_ms(times)
+
+
+def _bench_run(root: Path, task: str, hw: tuple[int, int]) -> Path:
+    run = root / f"bench_act_{task}_s0"
+    policy, cams, _ = _policy("act", "cpu", "cpu")
+    policy.save(run / "checkpoints" / "best")
+    task_cfg = {"name": task, "kind": "anchor", "cameras": cams, "image_size": list(hw), "stride": 2}
+    (run / "config.yaml").write_text(yaml.safe_dump({"model": {"name": "act"}, "task": task_cfg, "seed": 0}))
+    return run
+
+
+def throughput(task: str, episodes: int, max_steps: int, hw: tuple[int, int]) -> dict:
+    out = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        run = _bench_run(Path(tmp), task, hw)
+        for workers in (1, 2):
+            s = EvalSettings(episodes=episodes, workers=workers, videos=0, max_steps=max_steps, fresh=True)
+            t0 = time.perf_counter()
+            res = evaluate(run, s, log=lambda *_: None)
+            wall = time.perf_counter() - t0
+            out[f"workers_{workers}"] = {
+                "episodes_per_min": round(60 * episodes / wall, 3),  # includes worker start-up
+                "wall_s": round(wall, 2),
+                "policy_latency_ms": res["latency_ms"],
+            }
+    out["ratio_2_vs_1"] = round(
+        out["workers_2"]["episodes_per_min"] / out["workers_1"]["episodes_per_min"], 3
+    )
+    return out
+
+
+def main(argv: list[str]) -> None:
+    ap = argparse.ArgumentParser(prog="python -m act_iace.bench eval")
+    ap.add_argument("--task", default="transfer_cube")
+    ap.add_argument("--episodes", type=int, default=4)
+    ap.add_argument("--max-steps", type=int, default=60, help="policy steps per episode (25 Hz)")
+    ap.add_argument("--image-size", default="96,128")
+    ap.add_argument("--latency-configs", default="paper,cpu", help="comma list of paper,cpu; empty = skip")
+    ap.add_argument("--latency-steps", type=int, default=10)
+    ap.add_argument("--models", default=",".join(MODELS))
+    ap.add_argument("--device", default="cpu", help="latency only; rollouts run on the CPU")
+    ap.add_argument("--skip-throughput", action="store_true")
+    args = ap.parse_args(argv)
+    torch.manual_seed(0)
+    hw = tuple(int(x) for x in args.image_size.split(","))
+    result: dict = {"benchmark": "eval", "torch_threads": torch.get_num_threads(), "device": args.device}
+    if not args.skip_throughput:
+        tp = throughput(args.task, args.episodes, args.max_steps, hw)
+        result["throughput"] = {"task": args.task, "episodes": args.episodes, "max_steps": args.max_steps,
+                                "image_size": list(hw), **tp}  # fmt: skip
+    lat = {}
+    for config in [c for c in args.latency_configs.split(",") if c]:
+        lat[config] = {m: latency(m, config, args.latency_steps, args.device) for m in args.models.split(",")}
+        for s in lat[config].values():
+            s["real_time_25hz"] = s["p95"] < 40.0
+    result["latency_ms"] = lat
+    print(json.dumps(result))

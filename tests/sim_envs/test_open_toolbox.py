@@ -1,0 +1,87 @@
+import mujoco
+import numpy as np
+import pytest
+
+import sim_envs
+from sim_envs.demo import Plan, down_quat, plan_to_actions, run_demo
+from sim_envs.ik import ArmIK
+from sim_envs.scene import ARM_JOINTS, START_ARM_QPOS, arm_prefix
+from sim_envs.tasks.open_toolbox import GRASP_DZ, lid_angle
+
+FINGER_ON_BOLT = 0.0320  # finger slide position that presses the pads 0.5 mm into the 2 cm bolt
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = sim_envs.make_env("open_toolbox", render=False)
+    yield e
+    e.close()
+
+
+def _set_joint(env, name, value):
+    adr = int(env.model.joint(name).qposadr[0])
+    env.data.qpos[adr : adr + len(value)] = value
+
+
+def _place_arm(env, side, pos, quat, finger):
+    q, err = ArmIK(env.model, side).solve(np.array(START_ARM_QPOS), pos, quat, iters=200)
+    assert err < 1e-3
+    for name, v in zip(ARM_JOINTS, q):
+        _set_joint(env, f"{arm_prefix(side)}/{name}", [v])
+    _set_joint(env, f"{arm_prefix(side)}/left_finger", [finger])
+    _set_joint(env, f"{arm_prefix(side)}/right_finger", [-finger])
+
+
+def _flags(env, reached):
+    mujoco.mj_forward(env.model, env.data)
+    return env.task.stage_flags(env, reached)
+
+
+def test_same_seed_same_initial_state(env):
+    env.reset(1)
+    a = env.data.qpos.copy()
+    env.reset(1)
+    assert np.array_equal(a, env.data.qpos)
+    env.reset(2)
+    assert not np.allclose(a, env.data.qpos)
+
+
+def test_stage_flags_on_constructed_states(env):
+    none = {"grasp": False, "open": False}
+    after = {"grasp": True, "open": False}
+    env.reset(0)
+    _set_joint(env, "toolbox_joint", [0.0, 0.53, 0.0, 1, 0, 0, 0])
+    assert _flags(env, none) == none
+    for side in ("left", "right"):
+        mujoco.mj_forward(env.model, env.data)
+        bolt = env.body_pos(f"latch_{side}") + [0, 0, GRASP_DZ]
+        _place_arm(env, side, bolt, down_quat(0.0 if side == "left" else np.pi), FINGER_ON_BOLT)
+    assert _flags(env, none) == {"grasp": True, "open": False}
+    _set_joint(env, "lid_hinge", [0.8])
+    assert _flags(env, after)["open"] and not _flags(env, none)["open"]
+    _set_joint(env, "lid_hinge", [0.3])
+    assert not _flags(env, after)["open"]
+
+
+@pytest.mark.parametrize("frozen", ["left", "right"])
+def test_one_arm_cannot_open_the_lid(env, frozen):
+    env.reset(0)
+    plan = env.task.demo_plan(env, env.initial_state, np.random.default_rng([0, 1]), 0.0)
+    plan = Plan(left=[] if frozen == "left" else plan.left, right=[] if frozen == "right" else plan.right)
+    ever_open, angle, pulled = False, [], []
+    working = "right" if frozen == "left" else "left"
+    for a in plan_to_actions(env, plan):
+        _, info = env.step(a)
+        # the open condition itself, as if the grasp stage had been reached: never met
+        ever_open |= env.task.stage_flags(env, {"grasp": True, "open": False})["open"]
+        angle.append(lid_angle(env))
+        pulled.append(env.data.qpos[env.model.joint(f"latch_{working}_slide").qposadr[0]])
+    assert not ever_open and not info["success"]
+    assert max(pulled) > 0.03  # the working arm did pull its bolt clear ...
+    assert max(angle) < 0.05  # ... and the other bolt kept the lid shut
+
+
+@pytest.mark.slow
+def test_demonstrator_succeeds(env):
+    results = [run_demo(env, seed, noise=1.0) for seed in range(10)]
+    assert sum(r.success for r in results) >= 9, [r.stages for r in results]

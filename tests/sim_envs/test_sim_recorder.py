@@ -1,0 +1,75 @@
+"""record_episodes: files validate and load (act_iace.data), reruns resume, workers, failed demos."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from act_iace.data.episode import list_episodes, read_episode
+from sim_envs.recorder import RecordConfig, episode_path, record_episodes
+
+
+def _cfg(tmp_path, **kw):
+    base = dict(task="transfer_cube", num_episodes=2, out_dir=str(tmp_path / "ep"), image_size=(24, 32),
+                cameras=["cam_high", "cam_left_wrist"], workers=1, episode_len=20, max_retries=0)  # fmt: skip
+    return RecordConfig(**(base | kw))
+
+
+def test_record_validate_load_and_resume(tmp_path):
+    cfg = _cfg(tmp_path)
+    summary = record_episodes(cfg, progress=False)
+    assert summary["recorded"] == 2 and summary["saved_failed"] == 2  # 20 steps: too short to succeed
+    ep = read_episode(episode_path(cfg.out_dir, 1))
+    assert ep.qpos.shape == (20, 14) and ep.action.shape == (20, 14) and ep.compressed
+    assert ep.images["cam_high"].shape == (20, 24, 32, 3)
+    assert ep.attrs["task"] == "transfer_cube" and ep.attrs["seed"] == 1 and ep.attrs["fps"] == 50
+    assert ep.success is False and set(ep.stages) == {"touch", "lift", "transfer"}
+    np.testing.assert_allclose(ep.qpos[0], [0, -0.96, 1.16, 0, -0.3, 0, 0.1] * 2, atol=1e-5)
+    out = subprocess.run([sys.executable, "-m", "act_iace.data", "validate", cfg.out_dir],
+                         capture_output=True, text=True)  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    from act_iace.data.dataset import build_datasets
+
+    bundle = build_datasets(cfg.out_dir, cfg.cameras, (24, 32), chunk_size=4, val_fraction=0.5, workers=1,
+                            cache_dir=tmp_path / "cache")  # fmt: skip
+    batch = bundle.train[0]
+    assert batch["images"].shape == (2, 3, 24, 32) and batch["action"].shape == (4, 14)
+
+    first = episode_path(cfg.out_dir, 0).stat().st_mtime_ns
+    episode_path(cfg.out_dir, 1).unlink()
+    (tmp_path / "ep" / "episode_1.hdf5.tmp").write_bytes(b"partial")  # a crashed write
+    again = record_episodes(cfg, progress=False)
+    assert again["kept_existing"] == 1 and again["recorded"] == 1
+    assert episode_path(cfg.out_dir, 0).stat().st_mtime_ns == first
+    assert [p.name for p in list_episodes(cfg.out_dir)] == ["episode_0.hdf5", "episode_1.hdf5"]
+    assert not (tmp_path / "ep" / "episode_1.hdf5.tmp").exists()
+    assert json.loads((tmp_path / "ep" / "record_summary.json").read_text())["kept_existing"] == 1
+
+
+def test_failed_demos_retry_with_fresh_seeds(tmp_path):
+    summary = record_episodes(_cfg(tmp_path, num_episodes=1, max_retries=2), progress=False)
+    (ep,) = summary["episodes"]
+    assert ep["attempts"] == 3 and ep["seed"] == 2  # seeds 0, 1, 2 = seed_start + i + k * num_episodes
+
+
+def test_bad_config_is_refused(tmp_path):
+    with pytest.raises(ValueError, match="workers"):
+        _cfg(tmp_path, workers=0)
+    with pytest.raises(ValueError, match="evaluation seeds"):
+        _cfg(tmp_path, seed_start=99_999)
+
+
+@pytest.mark.slow
+def test_two_workers_record_successful_full_episodes(tmp_path):
+    cfg = _cfg(tmp_path, task="insertion", num_episodes=2, workers=2, episode_len=None, max_retries=1,
+               cameras=None)  # fmt: skip
+    summary = record_episodes(cfg, progress=False)
+    assert summary["saved_successful"] == 2
+    from act_iace.data.dataset import build_datasets
+
+    bundle = build_datasets(cfg.out_dir, ["cam_high", "cam_low"], (24, 32), chunk_size=10, val_fraction=0.5,
+                            workers=1, cache_dir=tmp_path / "cache")  # fmt: skip
+    sample = bundle.train[0]
+    assert sample["images"].shape == (2, 3, 24, 32) and sample["action"].shape == (10, 14)
