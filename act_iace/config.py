@@ -74,11 +74,12 @@ class TrainConfig:
     device: str = "auto"
     amp: bool = True  # bf16 autocast, CUDA only
     compile: bool = False  # torch.compile, CUDA only
-    channels_last: bool = True  # CUDA only
+    channels_last: bool = True  # NHWC backbone (same function, faster convolutions)
     pin_memory: bool = True  # CUDA only
     feature_cache: bool = False  # needs model.freeze_backbone; see act_iace/training/feature_cache.py
     feature_cache_dtype: str = "float32"
     deterministic: bool = True
+    flush_denormal: bool = True  # CPU: treat denormal floats as 0 (Adam's tiny moments are 10-100x slower)
     progress: bool = True
     ddp_find_unused_parameters: bool = False
     max_cache_gb: float | None = None  # passed to the data layer (None: its default)
@@ -95,9 +96,8 @@ class TrainConfig:
         if self.device not in DEVICES:
             raise ValueError(f"train.device: {self.device!r} is not one of {', '.join(DEVICES)}")
         if self.feature_cache_dtype not in CACHE_DTYPES:
-            raise ValueError(
-                f"train.feature_cache_dtype: {self.feature_cache_dtype!r} is not one of {', '.join(CACHE_DTYPES)}"
-            )
+            known = ", ".join(CACHE_DTYPES)
+            raise ValueError(f"train.feature_cache_dtype: {self.feature_cache_dtype!r} is not one of {known}")
         for key in ("val_every_steps", "ckpt_every_steps", "warmup_steps", "num_workers"):
             if getattr(self, key) < 0:
                 raise ValueError(f"train.{key}: must be >= 0, got {getattr(self, key)}")
@@ -138,4 +138,3 @@ def _first_set(*values: Any) -> Any:
 def register_resolvers() -> None:
     """Register the OmegaConf resolvers `conf/` uses. Idempotent; call before composing a config."""
     OmegaConf.register_new_resolver("first_set", _first_set, replace=True)
-

@@ -3,6 +3,7 @@
 # The other keys are the fields of sim_envs.recorder.RecordConfig.
 defaults:
   - task: transfer_cube
+  - override hydra/job_logging: stdout  # no record.log in the working directory
   - _self_
 
 num_episodes: 50

@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
-from sim_envs.ik import ArmIK
+from sim_envs.ik import DEMO_SMOOTH, ArmIK
 from sim_envs.scene import CONTROL_HZ, SIDES
 
 if TYPE_CHECKING:
@@ -140,7 +140,7 @@ def plan_to_actions(env: SimEnv, plan: Plan, num_steps: int | None = None) -> np
     start = env.qpos14()
     actions = np.repeat(start[None], T, axis=0)
     for i, side in enumerate(SIDES):
-        ik = ArmIK(env.model, side)
+        ik = ArmIK(env.model, side, smooth=DEMO_SMOOTH)
         ik.data.qpos[:] = env.data.qpos  # objects where they are (irrelevant to the arm's kinematics)
         q = start[7 * i : 7 * i + 6].copy()
         wps = list(plan.arm(side))

@@ -13,6 +13,9 @@ Rendering is tuned for speed: no shadows, no reflections, no multisampling unles
 
 from __future__ import annotations
 
+import atexit
+import functools
+import weakref
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
@@ -33,6 +36,12 @@ from sim_envs.scene import (
     gripper_to_finger,
 )
 from sim_envs.task import Task
+
+
+def _close_if_alive(ref: weakref.ref) -> None:
+    renderer = ref()
+    if renderer is not None:
+        renderer.close()
 
 
 @dataclass(frozen=True)
@@ -102,6 +111,10 @@ class SimEnv:
             if shadows:
                 self.model.vis.quality.shadowsize = 4096  # ACT's scene value
             self.renderer = mujoco.Renderer(self.model, height=h, width=w)
+            # An EGL renderer still open at interpreter exit errors (or segfaults) once mujoco's own exit
+            # hook has terminated the display; this hook, registered later, runs before that one.
+            self._at_exit = functools.partial(_close_if_alive, weakref.ref(self.renderer))
+            atexit.register(self._at_exit)
             flags = self.renderer.scene.flags
             flags[mujoco.mjtRndFlag.mjRND_SHADOW] = bool(shadows)
             flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = bool(reflections)
@@ -170,7 +183,8 @@ class SimEnv:
         v[self._grip_idx] = finger_vel_to_gripper(v[self._grip_idx])
         return v
 
-    def _set_ctrl(self, action: np.ndarray) -> None:
+    def apply_action(self, action: np.ndarray) -> None:
+        """Write a 14-d action (joint targets, normalised grippers) into the actuators' `data.ctrl`."""
         self.data.ctrl[self._ctrl_idx] = np.concatenate([action[0:6], action[7:13]])
         for i, side in enumerate(SIDES):
             f = float(gripper_to_finger(np.clip(action[6 + 7 * i], 0.0, 1.0)))
@@ -208,7 +222,7 @@ class SimEnv:
             n = len(np.atleast_1d(value))
             self.data.qpos[int(j.qposadr[0]) : int(j.qposadr[0]) + n] = value
         self.initial_state = {k: np.array(v, dtype=np.float64) for k, v in state.items()}
-        self._set_ctrl(start)
+        self.apply_action(start)
         self._last_action = start
         mujoco.mj_forward(self.model, self.data)
         self.reached = {s: False for s in self.spec.stages}
@@ -219,7 +233,7 @@ class SimEnv:
 
     def control_step(self, action: np.ndarray) -> None:
         """One 50 Hz control step (physics + stage latching), no observation or rendering."""
-        self._set_ctrl(action)
+        self.apply_action(action)
         mujoco.mj_step(self.model, self.data, nstep=self.substeps)
         self.task.after_physics(self)
         flags = self.task.stage_flags(self, self.reached)
@@ -244,6 +258,7 @@ class SimEnv:
 
     def close(self) -> None:
         if self.renderer is not None:
+            atexit.unregister(self._at_exit)
             self.renderer.close()
             self.renderer = None
 
@@ -252,9 +267,3 @@ class SimEnv:
 
     def __exit__(self, *exc) -> None:
         self.close()
-
-    def __del__(self) -> None:
-        try:
-            self.close()
-        except Exception:
-            pass

@@ -131,6 +131,8 @@ def _base_xml() -> str:
     <map znear="0.01" zfar="10"/>
   </visual>
   <asset>
+    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.75 0.77 0.8" rgb2="0.5 0.52 0.55"
+             width="32" height="32"/>
     <texture name="floor_tex" type="2d" builtin="checker" rgb1="0.45 0.45 0.47" rgb2="0.4 0.4 0.42"
              width="256" height="256"/>
     <material name="floor_mat" texture="floor_tex" texrepeat="6 6"/>

@@ -1,10 +1,11 @@
 """Evaluation benchmark: rollout episodes/min with 2 workers vs 1, and per-step policy latency per model.
 
-    python -m act_iace.bench eval [--episodes 4] [--max-steps 60] [--latency-configs paper,cpu]
+    python -m act_iace.bench eval [--episodes 6] [--max-steps 100] [--latency-configs paper,cpu]
                                   [--device cuda]
 
 Throughput: the same tiny run (random `cpu`-profile weights: speed does not depend on success) is
-evaluated on `--task` with 1 and then 2 worker processes, same seeds and steps; ratio = 2 / 1.
+evaluated on `--task` with 1 and then 2 worker processes, same seeds and steps; ratio = 2 / 1, both
+including worker start-up and in steady state (workers x 60 / mean episode wall time).
 Latency: `Policy.select_action` at batch 1 in temporal-ensembling mode (forward + ensembling), per model,
 at the paper config (hidden 512, ff 3200, chunk 100, 4 cameras 480x640) and the `cpu` profile (hidden 256,
 ff 1024, chunk 50, 3 cameras 96x128); real time at 25 Hz means < 40 ms per step. Prints one JSON object.
@@ -88,27 +89,33 @@ def throughput(task: str, episodes: int, max_steps: int, hw: tuple[int, int]) ->
             t0 = time.perf_counter()
             res = evaluate(run, s, log=lambda *_: None)
             wall = time.perf_counter() - t0
+            lines = (run / "eval" / "episodes.jsonl").read_text().splitlines()
+            ep_wall = float(np.mean([json.loads(x)["wall_s"] for x in lines]))
             out[f"workers_{workers}"] = {
                 "episodes_per_min": round(60 * episodes / wall, 3),  # includes worker start-up
+                # steady state: every worker busy, start-up excluded
+                "steady_episodes_per_min": round(60 * workers / ep_wall, 3),
+                "episode_wall_s": round(ep_wall, 3),
                 "wall_s": round(wall, 2),
                 "policy_latency_ms": res["latency_ms"],
             }
-    out["ratio_2_vs_1"] = round(
-        out["workers_2"]["episodes_per_min"] / out["workers_1"]["episodes_per_min"], 3
-    )
+    w1, w2 = out["workers_1"], out["workers_2"]
+    out["ratio_2_vs_1"] = round(w2["episodes_per_min"] / w1["episodes_per_min"], 3)
+    out["steady_ratio_2_vs_1"] = round(w2["steady_episodes_per_min"] / w1["steady_episodes_per_min"], 3)
     return out
 
 
 def main(argv: list[str]) -> None:
     ap = argparse.ArgumentParser(prog="python -m act_iace.bench eval")
     ap.add_argument("--task", default="transfer_cube")
-    ap.add_argument("--episodes", type=int, default=4)
-    ap.add_argument("--max-steps", type=int, default=60, help="policy steps per episode (25 Hz)")
+    ap.add_argument("--episodes", type=int, default=6)
+    ap.add_argument("--max-steps", type=int, default=100, help="policy steps per episode (25 Hz)")
     ap.add_argument("--image-size", default="96,128")
     ap.add_argument("--latency-configs", default="paper,cpu", help="comma list of paper,cpu; empty = skip")
     ap.add_argument("--latency-steps", type=int, default=10)
     ap.add_argument("--models", default=",".join(MODELS))
     ap.add_argument("--device", default="cpu", help="latency only; rollouts run on the CPU")
+    ap.add_argument("--threads", type=int, default=None, help="torch threads for the latency part")
     ap.add_argument("--skip-throughput", action="store_true")
     args = ap.parse_args(argv)
     torch.manual_seed(0)
@@ -118,6 +125,9 @@ def main(argv: list[str]) -> None:
         tp = throughput(args.task, args.episodes, args.max_steps, hw)
         result["throughput"] = {"task": args.task, "episodes": args.episodes, "max_steps": args.max_steps,
                                 "image_size": list(hw), **tp}  # fmt: skip
+    if args.threads:
+        torch.set_num_threads(args.threads)
+        result["latency_threads"] = args.threads
     lat = {}
     for config in [c for c in args.latency_configs.split(",") if c]:
         lat[config] = {m: latency(m, config, args.latency_steps, args.device) for m in args.models.split(",")}

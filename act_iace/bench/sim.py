@@ -36,7 +36,7 @@ def _physics_steps_per_s(task: str, steps: int) -> float:
     t0 = time.perf_counter()
     n = 0
     while n < steps:
-        env._set_ctrl(actions[(n // env.substeps) % len(actions)])
+        env.apply_action(actions[(n // env.substeps) % len(actions)])
         mujoco.mj_step(env.model, env.data)
         n += 1
     return steps / (time.perf_counter() - t0)

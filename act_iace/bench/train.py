@@ -37,7 +37,7 @@ from act_iace.config import TaskConfig, TrainConfig
 from act_iace.data.episode import write_episode
 from act_iace.models import ModelConfig, build_model, gaussian_kl
 from act_iace.training.distributed import DistContext
-from act_iace.training.optim import OptimConfig, build_optimizer
+from act_iace.training.optim import OptimConfig, build_optimizer, build_scheduler
 from act_iace.training.run_config import RunConfig, needs_wrist_cameras
 from act_iace.training.run_dir import RunDir
 from act_iace.training.trainer import Trainer
@@ -60,7 +60,9 @@ def write_dataset(directory: Path, episodes: int, length: int, hw: tuple[int, in
         frames = np.broadcast_to(base[:, None, None, :], (length, *hw, 3)).copy()
         frames[np.broadcast_to(mask, (length, *hw))] = 255
         images = {cam: frames for cam in ALL_CAMERAS}
-        write_episode(directory / f"episode_{e}.hdf5", qpos=qpos, qvel=np.zeros_like(qpos), action=action, images=images)
+        write_episode(
+            directory / f"episode_{e}.hdf5", qpos=qpos, qvel=np.zeros_like(qpos), action=action, images=images
+        )
 
 
 def matmul_peak_gflops(n: int = 2048, reps: int = 5) -> float:
@@ -77,7 +79,9 @@ def matmul_peak_gflops(n: int = 2048, reps: int = 5) -> float:
 class ACTStyleDataset(Dataset):
     """The original ACT's access pattern: open the file and read one timestep's frames per sample."""
 
-    def __init__(self, paths: list[Path], cameras: list[str], episode_len: int, stats: dict[str, np.ndarray]) -> None:
+    def __init__(
+        self, paths: list[Path], cameras: list[str], episode_len: int, stats: dict[str, np.ndarray]
+    ) -> None:
         self.paths, self.cameras, self.episode_len, self.stats = paths, cameras, episode_len, stats
         self.index = []
         for e, p in enumerate(paths):
@@ -98,8 +102,12 @@ class ACTStyleDataset(Dataset):
         is_pad = np.arange(self.episode_len) >= len(action)
         s = self.stats
         image = torch.from_numpy(images).float().div(255.0).permute(0, 3, 1, 2)
-        return (image, torch.from_numpy((qpos - s["qm"]) / s["qs"]).float(),
-                torch.from_numpy((padded - s["am"]) / s["as"]).float(), torch.from_numpy(is_pad))
+        return (
+            image,
+            torch.from_numpy((qpos - s["qm"]) / s["qs"]).float(),
+            torch.from_numpy((padded - s["am"]) / s["as"]).float(),
+            torch.from_numpy(is_pad),
+        )
 
 
 class ACTStyleLoop:
@@ -110,11 +118,23 @@ class ACTStyleLoop:
             episode_len = f["/action"].shape[0]
         q = np.concatenate([h5py.File(p, "r")["/observations/qpos"][()] for p in paths])
         a = np.concatenate([h5py.File(p, "r")["/action"][()] for p in paths])
-        stats = {"qm": q.mean(0), "qs": np.maximum(q.std(0), 1e-2), "am": a.mean(0), "as": np.maximum(a.std(0), 1e-2)}
-        self.loader = DataLoader(ACTStyleDataset(paths, cameras, episode_len, stats), batch_size=args.batch_size,
-                                 shuffle=True, num_workers=args.workers, generator=torch.Generator().manual_seed(0))
+        stats = {
+            "qm": q.mean(0),
+            "qs": np.maximum(q.std(0), 1e-2),
+            "am": a.mean(0),
+            "as": np.maximum(a.std(0), 1e-2),
+        }
+        self.loader = DataLoader(
+            ACTStyleDataset(paths, cameras, episode_len, stats),
+            batch_size=args.batch_size,
+            shuffle=True,
+            num_workers=args.workers,
+            generator=torch.Generator().manual_seed(0),
+        )
         torch.manual_seed(0)
-        self.cfg = ModelConfig(name="act", camera_names=cameras, dec_layers=7, pretrained_backbone=False, **MODEL_KW)
+        self.cfg = ModelConfig(
+            name="act", camera_names=cameras, dec_layers=7, pretrained_backbone=False, **MODEL_KW
+        )
         self.model = build_model(self.cfg)
         decoder = self.model.decoders[0]
         captured = {}
@@ -143,17 +163,35 @@ class ACTStyleLoop:
 class OurLoop:
     """`Trainer.train_step` over the trainer's own loader (episode cache, optional feature cache)."""
 
-    def __init__(self, model: str, cache: bool, data_dir: Path, run_dir: Path, args: argparse.Namespace) -> None:
+    def __init__(
+        self, model: str, cache: bool, data_dir: Path, run_dir: Path, args: argparse.Namespace
+    ) -> None:
         cameras = ["cam_left_wrist", "cam_right_wrist"] if needs_wrist_cameras(model) else ["cam_high"]
         torch.manual_seed(0)
         cfg = RunConfig(
-            model=ModelConfig(name=model, camera_names=cameras, pretrained_backbone=False, freeze_backbone=cache,
-                              **MODEL_KW),
+            model=ModelConfig(
+                name=model, camera_names=cameras, pretrained_backbone=False, freeze_backbone=cache, **MODEL_KW
+            ),
             optim=OptimConfig(lr=args.lr, lr_backbone=args.lr),
-            task=TaskConfig(name="bench", kind="anchor", stages=("done",), dataset_dir=str(data_dir),
-                            cameras=tuple(cameras), image_size=(120, 160), episode_len=args.length, stride=args.stride),
-            train=TrainConfig(batch_size=args.batch_size, max_steps=10**6, val_fraction=0.0, num_workers=args.workers,
-                              feature_cache=cache, progress=False, device="cpu"),
+            task=TaskConfig(
+                name="bench",
+                kind="anchor",
+                stages=("done",),
+                dataset_dir=str(data_dir),
+                cameras=tuple(cameras),
+                image_size=(120, 160),
+                episode_len=args.length,
+                stride=args.stride,
+            ),
+            train=TrainConfig(
+                batch_size=args.batch_size,
+                max_steps=10**6,
+                val_fraction=0.0,
+                num_workers=args.workers,
+                feature_cache=cache,
+                progress=False,
+                device="cpu",
+            ),
         )
         t0 = time.perf_counter()
         self.trainer = Trainer(cfg, RunDir(run_dir), DistContext())
@@ -169,43 +207,56 @@ class OurLoop:
         return self.trainer.train_step(batch)
 
 
-def measure(loop, args: argparse.Namespace, peak: float) -> dict:
-    it = loop.batches()
-    for _ in range(args.warmup):
-        loop.step(next(it))
-    batch = next(it)
-    with FlopCounterMode(display=False) as counter:
-        loop.step(batch)
-    flops = counter.get_total_flops()
-    losses, l1s = [], []
-    t0 = time.perf_counter()
-    for _ in range(args.steps):
-        m = loop.step(next(it))
-        losses.append(m["train/loss"])
-        l1s.append(m["train/l1"])
-    dt = time.perf_counter() - t0
-    gflops = flops * args.steps / dt / 1e9
-    return {
-        "samples_per_s": round(args.steps * args.batch_size / dt, 3),
-        "s_per_step": round(dt / args.steps, 4),
-        "gflop_per_step": round(flops / 1e9, 2),
-        "gflop_per_s": round(gflops, 2),
-        "fraction_of_peak": round(gflops / peak, 3),
-        "loss_first3": round(float(np.mean(losses[:3])), 4),
-        "loss_last3": round(float(np.mean(losses[-3:])), 4),
-        "l1_first3": round(float(np.mean(l1s[:3])), 4),
-        "l1_last3": round(float(np.mean(l1s[-3:])), 4),
-    }
+class Subject:
+    """One loop under test: warmed up, FLOP-counted once, then stepped round-robin with the others."""
+
+    def __init__(self, loop, args: argparse.Namespace, flush_denormal: bool) -> None:
+        self.loop, self.it, self.flush_denormal = loop, loop.batches(), flush_denormal
+        torch.set_flush_denormal(flush_denormal)
+        for _ in range(args.warmup):
+            loop.step(next(self.it))
+        with FlopCounterMode(display=False) as counter:
+            loop.step(next(self.it))
+        self.flops = counter.get_total_flops()
+        self.seconds, self.losses, self.l1s = 0.0, [], []
+
+    def step(self) -> None:
+        torch.set_flush_denormal(self.flush_denormal)  # process-wide flag: set it for this subject
+        t0 = time.perf_counter()
+        m = self.loop.step(next(self.it))  # end to end: the loader's batch is part of the step
+        self.seconds += time.perf_counter() - t0
+        self.losses.append(m["train/loss"])
+        self.l1s.append(m["train/l1"])
+
+    def report(self, batch_size: int, peak: float) -> dict:
+        n = len(self.losses)
+        gflops = self.flops * n / self.seconds / 1e9
+        return {
+            "samples_per_s": round(n * batch_size / self.seconds, 3),
+            "s_per_step": round(self.seconds / n, 4),
+            "gflop_per_step": round(self.flops / 1e9, 2),
+            "gflop_per_s": round(gflops, 2),
+            "fraction_of_peak": round(gflops / peak, 3),
+            "loss_first3": round(float(np.mean(self.losses[:3])), 4),
+            "loss_last3": round(float(np.mean(self.losses[-3:])), 4),
+            "l1_first3": round(float(np.mean(self.l1s[:3])), 4),
+            "l1_last3": round(float(np.mean(self.l1s[-3:])), 4),
+        }
+
+
+def freeze_stem(model: torch.nn.Module) -> None:
+    """As ACT (DETR's BackboneBase): only layer2-4 of the ResNet train; conv1/bn1/layer1 are frozen."""
+    model.backbone.body[:5].requires_grad_(False)
 
 
 def main(argv: list[str]) -> None:
     p = argparse.ArgumentParser(prog="python -m act_iace.bench train", description=__doc__.splitlines()[0])
     p.add_argument("--models", default="act,iace_single,iace_split,noiace_single,noiace_split")
-    p.add_argument("--steps", type=int, default=15, help="timed steps per subject (loss reported over these)")
+    p.add_argument("--steps", type=int, default=10, help="timed steps per subject (loss reported over these)")
     p.add_argument("--warmup", type=int, default=2)
     p.add_argument("--batch-size", type=int, default=8)
     p.add_argument("--episodes", type=int, default=4)
-    p.add_argument("--length", type=int, default=200, help="50 Hz steps per episode")
+    p.add_argument("--length", type=int, default=160, help="50 Hz steps per episode")
     p.add_argument("--stride", type=int, default=2)
     p.add_argument("--workers", type=int, default=1, help="DataLoader workers for every subject (ACT used 1)")
     p.add_argument("--threads", type=int, default=2)
@@ -215,27 +266,59 @@ def main(argv: list[str]) -> None:
     torch.set_num_threads(args.threads)
     models = [m for m in args.models.split(",") if m]
     peak = matmul_peak_gflops()
-    out: dict = {"config": {**MODEL_KW, "batch_size": args.batch_size, "image_size": [120, 160], "steps": args.steps,
-                            "episodes": args.episodes, "length_50hz": args.length, "threads": args.threads,
-                            "workers": args.workers, "lr": args.lr, "cpu_count": os.cpu_count()},
-                 "matmul_peak_gflop_per_s": round(peak, 2), "subjects": {}}
+    out: dict = {
+        "config": {
+            **MODEL_KW,
+            "batch_size": args.batch_size,
+            "image_size": [120, 160],
+            "steps": args.steps,
+            "episodes": args.episodes,
+            "length_50hz": args.length,
+            "threads": args.threads,
+            "workers": args.workers,
+            "lr": args.lr,
+            "cpu_count": os.cpu_count(),
+            "backbone_trained": "layer2-4 (conv1/layer1 frozen, as ACT/DETR); +cache: none",
+        },
+        "matmul_peak_gflop_per_s": round(peak, 2),
+        "subjects": {},
+    }
     with tempfile.TemporaryDirectory(prefix="act_iace_bench_train_") as tmp:
         data = Path(tmp) / "data"
         data.mkdir()
         write_dataset(data, args.episodes, args.length, (120, 160))
         paths = sorted(data.glob("episode_*.hdf5"))
-        base = measure(ACTStyleLoop(paths, ["cam_high"], args), args, peak)
-        out["subjects"]["baseline_original_act"] = {**base, "cameras": ["cam_high"], "dec_layers_computed": 7}
+        baseline = ACTStyleLoop(paths, ["cam_high"], args)
+        freeze_stem(baseline.model)
+        baseline.optimizer = build_optimizer(baseline.model, OptimConfig(lr=args.lr, lr_backbone=args.lr))
+        # the original ACT leaves denormal floats on (slow Adam moments on CPUs); ours flushes them
+        subjects = {"baseline_original_act": Subject(baseline, args, flush_denormal=False)}
+        meta = {"baseline_original_act": {"cameras": ["cam_high"], "dec_layers_computed": 7}}
         for model in models:
             for cache in (False, True) if not args.no_cache_runs else (False,):
                 name = f"{model}+cache" if cache else model
                 loop = OurLoop(model, cache, data, Path(tmp) / name, args)
-                result = measure(loop, args, peak)
-                out["subjects"][name] = {**result, "cameras": loop.cameras, "setup_s": round(loop.setup_s, 2)}
-                loop.trainer.logger.close()
+                if not cache:
+                    freeze_stem(loop.trainer.policy.model)
+                    tr = loop.trainer
+                    tr.optimizer = build_optimizer(tr.policy, tr.cfg.optim)
+                    tr.scheduler = build_scheduler(tr.optimizer, tr.cfg.train, tr.total_steps)
+                subjects[name] = Subject(loop, args, flush_denormal=loop.trainer.cfg.train.flush_denormal)
+                meta[name] = {"cameras": loop.cameras, "setup_s": round(loop.setup_s, 2)}
+        for _ in range(
+            args.steps
+        ):  # round-robin, so load changes on a shared machine hit every subject alike
+            for subject in subjects.values():
+                subject.step()
+        for name, subject in subjects.items():
+            out["subjects"][name] = {**subject.report(args.batch_size, peak), **meta[name]}
+            if isinstance(subject.loop, OurLoop):
+                subject.loop.trainer.logger.close()
     subjects = out["subjects"]
     ref = subjects["baseline_original_act"]["samples_per_s"]
-    out["ratio_vs_baseline"] = {k: round(v["samples_per_s"] / ref, 2) for k, v in subjects.items() if k != "baseline_original_act"}
+    out["ratio_vs_baseline"] = {
+        k: round(v["samples_per_s"] / ref, 2) for k, v in subjects.items() if k != "baseline_original_act"
+    }
     if "act" in subjects:
         # the work the baseline's function needs (ours, act without cache) per baseline second
         useful = subjects["act"]["gflop_per_step"] / subjects["baseline_original_act"]["s_per_step"]

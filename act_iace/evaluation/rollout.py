@@ -99,21 +99,22 @@ def _obs_batch(obs: dict[str, Any], cameras: list[str]) -> dict[str, Any]:
     }
 
 
-def run_episode(policy: Any, env: Any, seed: int, spec: RunSpec, settings: EvalSettings, video: Path | None):
+def run_episode(
+    policy: Any, env: Any, seed: int, spec: RunSpec, settings: EvalSettings, video: Path | None
+) -> dict[str, Any]:
     """One rollout; returns the per-episode record (stages, success, steps, per-step latency)."""
     import torch
 
+    t_start = time.perf_counter()
     policy.reset()
     obs = env.reset(seed)
     n_steps = env.spec.episode_len // spec.stride
     if settings.max_steps is not None:
         n_steps = min(n_steps, settings.max_steps)
-    frames, latency, info, steps = (
-        [],
-        [],
-        {"stages": {s: False for s in env.spec.stages}, "success": False},
-        0,
-    )
+    frames: list[np.ndarray] = []
+    latency: list[float] = []
+    info: dict[str, Any] = {"stages": {s: False for s in env.spec.stages}, "success": False}
+    steps = 0
     for _ in range(n_steps):
         if video is not None:
             frames.append(tile_frames([obs["images"][c] for c in spec.cameras]))
@@ -135,6 +136,7 @@ def run_episode(policy: Any, env: Any, seed: int, spec: RunSpec, settings: EvalS
         "success": bool(info["success"]),
         "steps": steps,
         "latency_ms": [round(x, 3) for x in latency],
+        "wall_s": round(time.perf_counter() - t_start, 3),
         "video": None if video is None else str(video.relative_to(video.parent.parent)),
         "settings": settings.fingerprint(),
     }

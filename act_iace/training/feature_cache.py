@@ -53,7 +53,9 @@ class FeatureCache:
         """Run `image_features((B, N_cam, 3, H, W) float in [0, 1]) -> (B, N_cam, C, h, w)` once over
         `frames (F, N_cam, H, W, 3) uint8` (the data layer's `EpisodeCache.images`, indexed by `frame`)."""
         if frames.ndim != 5 or frames.shape[-1] != 3 or frames.dtype != np.uint8:
-            raise ValueError(f"feature cache: frames must be (F, N_cam, H, W, 3) uint8, got {frames.shape} {frames.dtype}")
+            raise ValueError(
+                f"feature cache: frames must be (F, N_cam, H, W, 3) uint8, got {frames.shape} {frames.dtype}"
+            )
         chunks = []
         starts = range(0, len(frames), batch_size)
         for start in tqdm(starts, desc="feature cache", disable=not progress, unit="batch"):

@@ -54,7 +54,9 @@ def run_config_from_dict(values: dict[str, Any]) -> RunConfig:
     for key in ("state_dim", "camera_names"):
         if key in model_values:
             raise ValueError(f"model.{key}: comes from the task config (task.state_dim / task.cameras)")
-    model = ModelConfig.from_dict({**model_values, "state_dim": task.state_dim, "camera_names": list(task.cameras)})
+    model = ModelConfig.from_dict(
+        {**model_values, "state_dim": task.state_dim, "camera_names": list(task.cameras)}
+    )
     if needs_wrist_cameras(name):
         missing = [c for c in (model.left_wrist_camera, model.right_wrist_camera) if c not in task.cameras]
         if missing:
@@ -65,7 +67,9 @@ def run_config_from_dict(values: dict[str, Any]) -> RunConfig:
                 f"{', '.join(valid)}"
             )
     if train.feature_cache and not model.freeze_backbone:
-        raise ValueError("train.feature_cache: needs model.freeze_backbone=true (features of a trained backbone change)")
+        raise ValueError(
+            "train.feature_cache: needs model.freeze_backbone=true (features of a trained backbone change)"
+        )
     return RunConfig(
         model=model,
         optim=optim,

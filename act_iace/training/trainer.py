@@ -79,6 +79,8 @@ class Trainer:
         t = cfg.train
         seed_everything(cfg.seed)
         torch.backends.cudnn.benchmark = not t.deterministic
+        if ctx.device.type == "cpu":
+            torch.set_flush_denormal(t.flush_denormal)  # process-wide; x86 SSE3 / ARM, else a no-op
         resume_from = resolve_checkpoint(run_dir.last) if cfg.resume else None
         self.data: TrainData = build_data(cfg, run_dir.root if resume_from else None)
         if resume_from is not None:
@@ -87,7 +89,7 @@ class Trainer:
             self.policy = Policy(cfg.model, self.data.norm_stats)
         self.policy.to(ctx.device)
         self.cuda = ctx.device.type == "cuda"
-        if self.cuda and t.channels_last:
+        if t.channels_last:  # NHWC convolutions: faster with cuDNN and with oneDNN on CPUs
             self.policy.model.backbone.to(memory_format=torch.channels_last)
         if self.cuda and t.compile:
             self.policy.model.compile()
@@ -120,7 +122,9 @@ class Trainer:
             self._load_train_state(resume_from)
         if resume_from is None:  # the training stream of each rank, independent of how many inits ran
             seed_everything(cfg.seed + 1 + 1000003 * ctx.rank)
-        self.logger = MetricsLogger(run_dir, ctx.is_main, purge_step=self.progress.step if resume_from else None)
+        self.logger = MetricsLogger(
+            run_dir, ctx.is_main, purge_step=self.progress.step if resume_from else None
+        )
 
     # ---- data ----------------------------------------------------------------------------------
     def _loader(self, dataset, sampler) -> DataLoader:
@@ -142,7 +146,7 @@ class Trainer:
             out["features"] = self.features.lookup(batch["frame"]).to(dev, non_blocking=True)
         else:
             images = batch["images"].to(dev, non_blocking=True)
-            if self.cuda and self.cfg.train.channels_last:  # NHWC per image: (B, N, 3, H, W) with C innermost
+            if self.cfg.train.channels_last:  # NHWC per image: (B, N, 3, H, W) with C innermost
                 images = images.permute(0, 1, 3, 4, 2).contiguous().permute(0, 1, 4, 2, 3)
             out["images"] = images
         return out

@@ -1,15 +1,17 @@
-"""Task registry: name -> lazily imported task class ("module:Class" under sim_envs.tasks).
+"""Task registry: `TASKS[name]` -> task class, imported on first use from `sim_envs.tasks.<module>`.
 
-Adding a task = adding its module here under the name below; this file never needs editing for the ten
-tasks of the suite. `get_task_class(name)` imports on first use and fails with one clear line when the
-name is unknown or the module is not written yet.
+All ten names of the suite are listed here, so adding one of them never means editing this file: write
+`sim_envs/tasks/<module>.py` with the class named below. Iterating or `name in TASKS` imports nothing;
+`TASKS[name]` imports the module and fails with one clear line when the name is unknown (KeyError listing
+the known ones) or its module is not written yet (NotImplementedError).
 """
 
 from __future__ import annotations
 
 import importlib
+from collections.abc import Iterator, Mapping
 
-TASKS: dict[str, str] = {
+_SPECS: dict[str, str] = {
     "transfer_cube": "transfer_cube:TransferCube",
     "insertion": "insertion:Insertion",
     "handover_can": "handover_can:HandoverCan",
@@ -23,19 +25,41 @@ TASKS: dict[str, str] = {
 }
 
 
+class TaskRegistry(Mapping):
+    """Read-only name -> class mapping over "module:Class" specs under sim_envs.tasks."""
+
+    def __init__(self, specs: Mapping[str, str]):
+        self._specs = dict(specs)
+
+    def __getitem__(self, name: str) -> type:
+        if name not in self._specs:
+            raise KeyError(f"task {name!r} is unknown; known tasks: {', '.join(self._specs)}")
+        module_name, cls_name = self._specs[name].split(":")
+        try:
+            module = importlib.import_module(f"sim_envs.tasks.{module_name}")
+        except ModuleNotFoundError as e:
+            if e.name != f"sim_envs.tasks.{module_name}":
+                raise
+            raise NotImplementedError(
+                f"task {name!r}: module sim_envs/tasks/{module_name}.py is not written yet"
+            ) from e
+        return getattr(module, cls_name)
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._specs
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._specs)
+
+    def __len__(self) -> int:
+        return len(self._specs)
+
+
+TASKS = TaskRegistry(_SPECS)
+
+
 def get_task_class(name: str) -> type:
-    if name not in TASKS:
-        raise KeyError(f"task {name!r} is unknown; known tasks: {', '.join(TASKS)}")
-    module_name, cls_name = TASKS[name].split(":")
-    try:
-        module = importlib.import_module(f"sim_envs.tasks.{module_name}")
-    except ModuleNotFoundError as e:
-        if e.name != f"sim_envs.tasks.{module_name}":
-            raise
-        raise NotImplementedError(
-            f"task {name!r}: module sim_envs/tasks/{module_name}.py is not written yet"
-        ) from e
-    return getattr(module, cls_name)
+    return TASKS[name]
 
 
 def available_tasks() -> list[str]:
@@ -43,7 +67,7 @@ def available_tasks() -> list[str]:
     out = []
     for name in TASKS:
         try:
-            get_task_class(name)
+            TASKS[name]
         except NotImplementedError:
             continue
         out.append(name)

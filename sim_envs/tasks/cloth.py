@@ -61,6 +61,7 @@ class FlexParams:
     solimp: tuple[float, float, float] = (0.95, 0.99, 0.001)
     margin: float = 0.002
     friction: float = 1.0
+    vertex_damping: float = 0.0  # N s/m on each vertex slide joint: air drag, damps swinging
     selfcollide: str = "auto"
     # Contact bit 2: the cloth collides with itself and the table (whose conaffinity gains bit 2) but not
     # with the robot, whose fingers and links otherwise snag the sheet (the grasp aid does the holding).
@@ -92,6 +93,11 @@ def flex_mjcf(p: FlexParams, dim: int) -> str:
         f'solref="{_f(p.edge_solref)}"/>'
     )
     elastic2d = ' elastic2d="bend"' if dim == 2 else ""
+    elastic = (
+        f'<elasticity young="{p.young:g}" poisson="{p.poisson:g}" thickness="{p.thickness:g}"{elastic2d}/>'
+        if p.young > 0
+        else ""
+    )
     eqs = "\n".join(
         f'<connect name="{grasp_eq_name(s, p.name, i)}" body1="{arm_prefix(s)}/gripper_link" '
         f'body2="{p.name}_{i}" anchor="0 0 0" active="false" solref="0.01 1"/>'
@@ -103,7 +109,7 @@ def flex_mjcf(p: FlexParams, dim: int) -> str:
     <flexcomp name="{p.name}" type="grid" dim="{dim}" count="{_f(p.count)}" spacing="{_f(_spacing(p))}"
               pos="{_f(p.pos)}" radius="{p.radius:g}" mass="{p.mass:g}" rgba="{_f(p.rgba)}">
       {edge}
-      <elasticity young="{p.young:g}" poisson="{p.poisson:g}" thickness="{p.thickness:g}"{elastic2d}/>
+      {elastic}
       <contact selfcollide="{p.selfcollide}" internal="false" condim="3" friction="{p.friction:g}"
                contype="{p.contype}" conaffinity="{p.conaffinity}"
                solref="{_f(p.solref)}" solimp="{_f(p.solimp)}" margin="{p.margin:g}"/>
@@ -130,14 +136,16 @@ def merge_mjcf(*docs: str) -> str:
     return ET.tostring(root, encoding="unicode")
 
 
-def name_vertex_joints(spec: mujoco.MjSpec, prefix: str, nvert: int) -> None:
-    """Name the three slide joints of each flexcomp vertex body `<prefix>_<i>` as `<prefix>_<i>_{x,y,z}`."""
+def name_vertex_joints(spec: mujoco.MjSpec, prefix: str, nvert: int, damping: float = 0.0) -> None:
+    """Name the three slide joints of each flexcomp vertex body `<prefix>_<i>` as `<prefix>_<i>_{x,y,z}`
+    (and give them `damping`)."""
     for i in range(nvert):
         body = spec.body(f"{prefix}_{i}")
         if body is None or len(body.joints) != 3:
             raise ValueError(f"flex {prefix!r}: vertex body {prefix}_{i} missing or without 3 slide joints")
         for joint, axis in zip(body.joints, AXES):
             joint.name = f"{prefix}_{i}_{axis}"
+            joint.damping = [damping, 0.0, 0.0]  # mujoco 3.8: (linear, higher-order terms)
 
 
 def rest_positions(p: FlexParams) -> np.ndarray:
@@ -180,6 +188,13 @@ class FlexHandle:
         self.eq_ids = {s: model.eq(grasp_eq_name(s, p.name, 0)).id + np.arange(self.nvert) for s in SIDES}
         self.grippers = {s: model.body(f"{arm_prefix(s)}/gripper_link").id for s in SIDES}
         self.finger_qadr = {s: int(model.joint(f"{arm_prefix(s)}/left_finger").qposadr[0]) for s in SIDES}
+
+    def set_positions(self, model: mujoco.MjModel, data: mujoco.MjData, pos: np.ndarray) -> None:
+        """Put the vertices at world positions (N, 3) (zero velocity); call mj_forward after."""
+        jadr = model.body_jntadr[self.body_ids]
+        qadr = model.jnt_qposadr[jadr][:, None] + np.arange(3)[None]
+        data.qpos[qadr] = np.asarray(pos) - model.body_pos[self.body_ids]
+        data.qvel[self.dofadr[:, None] + np.arange(3)[None]] = 0.0
 
     def positions(self, data: mujoco.MjData) -> np.ndarray:
         return data.flexvert_xpos[self.vadr : self.vadr + self.nvert].copy()
@@ -321,7 +336,8 @@ class ClothTask(Task):
         return merge_mjcf(*docs, extra) if extra else docs[0]
 
     def edit_spec(self, spec: mujoco.MjSpec) -> None:
-        name_vertex_joints(spec, self.flex_params.name, self.flex_params.nvert)
+        p = self.flex_params
+        name_vertex_joints(spec, p.name, p.nvert, p.vertex_damping)
         table = spec.geom(TABLE_GEOM)
         table.conaffinity = int(table.conaffinity) | self.flex_params.contype
 
@@ -338,3 +354,15 @@ class ClothTask(Task):
 
     def detect(self, pos: np.ndarray, held: Mapping[str, bool], reached: Mapping[str, bool]) -> dict[str, bool]:
         raise NotImplementedError(f"{type(self).__name__}.detect")
+
+
+def fold_diagonally(pos: np.ndarray, count: tuple[int, int, int], lift: float = 0.008) -> np.ndarray:
+    """A constructed diagonal fold of a flat n x n grid (tests, docs): every vertex with ix + iy < n - 1
+    is mirrored across the anti-diagonal onto its partner and raised by `lift`, so corner 0 lies on
+    corner n*n - 1."""
+    n = count[0]
+    out = np.array(pos, dtype=np.float64)
+    for ix in range(n):
+        for iy in range(n - 1 - ix):
+            out[ix * n + iy] = pos[(n - 1 - iy) * n + (n - 1 - ix)] + np.array([0.0, 0.0, lift])
+    return out

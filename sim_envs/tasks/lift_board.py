@@ -1,13 +1,14 @@
-"""lift_board (sync): both arms grasp the ends of a long board lying across two blocks and lift it level.
+"""lift_board (sync): both arms grasp the end tabs of a long board lying across two blocks and lift it level.
 
 Stages (latched by the env):
-  grasp  each arm holds the board between both its fingers;
+  grasp  each arm holds the board (its end tab) between both its fingers;
   lift   after grasp: both ends of the board are >= 5 cm above where they rested and the board is level
          (tilt < 10 deg).
 
-Why one arm cannot succeed: the board is 50 cm long and weighs 1.2 kg. Gripped at one end, the weight
-acts 21 cm from the grasp (~2.5 N m), more than the friction torque two finger pads can resist, so the
-board pivots in the grasp about the far block: the far end stays down and the board tips (tested).
+Why one arm cannot succeed: the board is 50 cm long and weighs 1.2 kg, and its 10 cm wide middle does not
+fit in the 7 cm gripper opening, so a gripper can only hold it by the 6 cm end tabs. Gripped at one end,
+the weight acts 21 cm from the grasp (~2.5 N m), more than the friction torque two finger pads can resist,
+so the board pivots in the grasp about the far block: the far end stays down and the board tips (tested).
 """
 
 from __future__ import annotations
@@ -24,8 +25,8 @@ from sim_envs.task import Task
 if TYPE_CHECKING:
     from sim_envs.env import SimEnv
 
-BOARD_GEOM = "board"
-BOARD_HALF = np.array([0.25, 0.03, 0.01])
+BOARD_GEOMS = ("board", "board_tab_left", "board_tab_right")
+BOARD_HALF = np.array([0.25, 0.05, 0.01])  # overall; the end tabs are 6 cm wide
 BLOCK_HALF_HEIGHT = 0.02
 BOARD_REST_Z = 2 * BLOCK_HALF_HEIGHT + BOARD_HALF[2]  # board centre height on the blocks
 BLOCK_OFFSET = 0.12  # blocks' distance from the board centre along the board
@@ -44,7 +45,7 @@ def board_ends(centre: np.ndarray, xmat: np.ndarray) -> tuple[np.ndarray, np.nda
 
 def _held(env: SimEnv, side: str) -> bool:
     a, b = finger_geoms(side)
-    return env.touching(a, BOARD_GEOM) and env.touching(b, BOARD_GEOM)
+    return env.touching(a, BOARD_GEOMS) and env.touching(b, BOARD_GEOMS)
 
 
 def _yaw_quat(yaw: float) -> list[float]:

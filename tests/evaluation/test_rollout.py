@@ -72,3 +72,14 @@ def test_eval_py_two_workers(policy_run):
     res = json.loads((policy_run / "eval" / "eval_results.json").read_text())
     assert res["episodes"] == 3 and res["settings"]["workers"] == 2
     assert sorted(r["seed"] for r in _lines(policy_run)) == [100000, 100001, 100002]
+
+
+@pytest.mark.slow
+def test_eval_benchmark_prints_one_json(capsys):
+    from act_iace.bench.eval import main
+
+    main(["--episodes", "2", "--max-steps", "3", "--image-size", "24,32", "--latency-configs", "cpu",
+          "--latency-steps", "1", "--models", "act"])  # fmt: skip
+    out = json.loads(capsys.readouterr().out)
+    assert set(out["throughput"]) >= {"workers_1", "workers_2", "ratio_2_vs_1", "steady_ratio_2_vs_1"}
+    assert out["latency_ms"]["cpu"]["act"]["n"] == 1

@@ -47,6 +47,17 @@ def test_same_seed_same_initial_state(env):
     assert env.initial_state["nail_block_joint"][0] < -0.1 < 0.1 < env.initial_state["hammer_joint"][0]
 
 
+def test_objects_rest_where_sampled(env):
+    """The sampled initial state is at rest: holding the start pose for 1 s moves no object."""
+    for seed in (0, 1):
+        env.reset(seed)
+        before = {b: env.body_pos(b) for b in ["hammer", "nail_block"]}
+        for _ in range(50):
+            env.step(env.start_action())
+        for b, p in before.items():
+            assert np.linalg.norm(env.body_pos(b) - p) < 0.003, (seed, b)
+
+
 def test_stage_flags_on_constructed_states(env):
     none = {"grasp": False, "hit": False}
     env.reset(0)
@@ -83,7 +94,14 @@ def test_order_matters_the_block_must_be_positioned_first(env):
     assert -env.data.qpos[env.model.joint("nail_depth").qposadr[0]] < 0.005  # placing alone drives nothing
 
 
+def test_same_seed_same_demonstration(env):
+    a, b = run_demo(env, 3, noise=1.0), run_demo(env, 3, noise=1.0)
+    assert np.array_equal(a.action, b.action) and np.array_equal(a.qpos, b.qpos)
+    assert not np.array_equal(a.action, run_demo(env, 4, noise=1.0).action)
+
+
 @pytest.mark.slow
 def test_demonstrator_succeeds(env):
-    results = [run_demo(env, seed, noise=1.0) for seed in range(10)]
-    assert sum(r.success for r in results) >= 9, [r.stages for r in results]
+    # issue 6: >= 90% of 20 seeds, at twice the recorder's default demo_noise
+    results = [run_demo(env, seed, noise=1.0) for seed in range(20)]
+    assert sum(r.success for r in results) >= 18, [r.stages for r in results]

@@ -5,8 +5,8 @@ import pytest
 import sim_envs
 from sim_envs.demo import Plan, down_quat, plan_to_actions, run_demo
 from sim_envs.ik import ArmIK
-from sim_envs.scene import ARM_JOINTS, START_ARM_QPOS, arm_prefix
-from sim_envs.tasks.lift_board import BOARD_REST_Z, GRASP_OFFSET, LIFT_M, board_ends
+from sim_envs.scene import ARM_JOINTS, START_ARM_QPOS, arm_prefix, finger_geoms
+from sim_envs.tasks.lift_board import BOARD_GEOMS, BOARD_REST_Z, GRASP_OFFSET, LIFT_M, board_ends
 
 FINGER_ON_BOARD = 0.0520  # finger slide position that presses the pads 0.5 mm into the 6 cm board
 
@@ -56,6 +56,17 @@ def test_same_seed_same_initial_state(env):
     assert not np.allclose(a, env.data.qpos)
 
 
+def test_objects_rest_where_sampled(env):
+    """The sampled initial state is at rest: holding the start pose for 1 s moves no object."""
+    for seed in (0, 1):
+        env.reset(seed)
+        before = {b: env.body_pos(b) for b in ["board", "block_left", "block_right"]}
+        for _ in range(50):
+            env.step(env.start_action())
+        for b, p in before.items():
+            assert np.linalg.norm(env.body_pos(b) - p) < 0.003, (seed, b)
+
+
 def test_stage_flags_on_constructed_states(env):
     none = {"grasp": False, "lift": False}
     env.reset(0)
@@ -68,6 +79,18 @@ def test_stage_flags_on_constructed_states(env):
     env.reset(0)
     _place_arm(env, "left", np.array([-0.2, 0.5, 0.3]), down_quat(0.0), 0.05)
     assert not _flags(env, none)["grasp"]
+
+
+def test_only_the_end_tabs_fit_in_the_open_gripper(env):
+    """Fully open fingers straddle an end tab but cut into the 10 cm middle: no arm can hold the middle."""
+    env.reset(0)
+    _set_joint(env, "board_joint", [0.0, 0.5, BOARD_REST_Z, 1, 0, 0, 0])
+    _place_arm(env, "left", np.array([-GRASP_OFFSET, 0.5, BOARD_REST_Z]), down_quat(0.0), 0.058)
+    mujoco.mj_forward(env.model, env.data)
+    assert not env.touching(finger_geoms("left"), BOARD_GEOMS)
+    _place_arm(env, "left", np.array([-0.08, 0.5, BOARD_REST_Z]), down_quat(0.0), 0.058)
+    mujoco.mj_forward(env.model, env.data)
+    assert env.touching(finger_geoms("left"), "board")
 
 
 def _one_arm(env, seed, frozen):
@@ -94,7 +117,14 @@ def test_one_arm_cannot_lift_the_board(env, frozen):
     assert tilt.max() > 15.0  # the board pivots in the one-armed grasp
 
 
+def test_same_seed_same_demonstration(env):
+    a, b = run_demo(env, 3, noise=1.0), run_demo(env, 3, noise=1.0)
+    assert np.array_equal(a.action, b.action) and np.array_equal(a.qpos, b.qpos)
+    assert not np.array_equal(a.action, run_demo(env, 4, noise=1.0).action)
+
+
 @pytest.mark.slow
 def test_demonstrator_succeeds(env):
-    results = [run_demo(env, seed, noise=1.0) for seed in range(10)]
-    assert sum(r.success for r in results) >= 9, [r.stages for r in results]
+    # issue 6: >= 90% of 20 seeds, at twice the recorder's default demo_noise
+    results = [run_demo(env, seed, noise=1.0) for seed in range(20)]
+    assert sum(r.success for r in results) >= 18, [r.stages for r in results]

@@ -56,6 +56,17 @@ def test_same_seed_same_initial_state(env):
     assert np.allclose(s["pot_joint"][:2], s["lid_joint"][:2])  # the lid starts on its pot
 
 
+def test_objects_rest_where_sampled(env):
+    """The sampled initial state is at rest: holding the start pose for 1 s moves no object."""
+    for seed in (0, 1):
+        env.reset(seed)
+        before = {b: env.body_pos(b) for b in ["pot", "lid"]}
+        for _ in range(50):
+            env.step(env.start_action())
+        for b, p in before.items():
+            assert np.linalg.norm(env.body_pos(b) - p) < 0.003, (seed, b)
+
+
 def test_stage_flags_on_constructed_states(env):
     none = {"grasp": False, "lift": False}
     after = {"grasp": True, "lift": False}
@@ -87,7 +98,14 @@ def test_one_arm_cannot_lift_the_lid(env, frozen):
     assert max(tilt) > 30.0  # ... and the lid tipped about its far edge
 
 
+def test_same_seed_same_demonstration(env):
+    a, b = run_demo(env, 3, noise=1.0), run_demo(env, 3, noise=1.0)
+    assert np.array_equal(a.action, b.action) and np.array_equal(a.qpos, b.qpos)
+    assert not np.array_equal(a.action, run_demo(env, 4, noise=1.0).action)
+
+
 @pytest.mark.slow
 def test_demonstrator_succeeds(env):
-    results = [run_demo(env, seed, noise=1.0) for seed in range(10)]
-    assert sum(r.success for r in results) >= 9, [r.stages for r in results]
+    # issue 6: >= 90% of 20 seeds, at twice the recorder's default demo_noise
+    results = [run_demo(env, seed, noise=1.0) for seed in range(20)]
+    assert sum(r.success for r in results) >= 18, [r.stages for r in results]

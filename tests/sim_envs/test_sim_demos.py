@@ -14,6 +14,9 @@ def test_demonstrator_succeeds_on_nine_of_ten_seeds(task):
     wins = sum(r.success for r in results)
     assert wins >= 9, [r.stages for r in results]
     assert all(all(r.stages.values()) for r in results if r.success)  # success implies every stage
+    # smooth joint targets (no IK flips near the wrist singularity): < 0.1 rad per 20 ms on every arm joint
+    arm = [0, 1, 2, 3, 4, 5, 7, 8, 9, 10, 11, 12]
+    assert max(np.abs(np.diff(r.action[:, arm], axis=0)).max() for r in results) < 0.1
 
 
 @pytest.mark.slow

@@ -3,6 +3,7 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -46,6 +47,19 @@ def test_record_validate_load_and_resume(tmp_path):
     assert [p.name for p in list_episodes(cfg.out_dir)] == ["episode_0.hdf5", "episode_1.hdf5"]
     assert not (tmp_path / "ep" / "episode_1.hdf5.tmp").exists()
     assert json.loads((tmp_path / "ep" / "record_summary.json").read_text())["kept_existing"] == 1
+
+
+def test_record_py_entry_point(tmp_path):
+    repo = Path(__file__).resolve().parents[2]
+    out = tmp_path / "rec"
+    args = ["task=insertion", "num_episodes=1", f"out_dir={out}", "image_size=[12,16]", "workers=1",
+            "episode_len=5", "max_retries=0", "cameras=[cam_high]"]  # fmt: skip
+    proc = subprocess.run([sys.executable, "record.py", *args], cwd=repo, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert summary["recorded"] == 1 and summary["task"] == "insertion"
+    assert read_episode(out / "episode_0.hdf5").images["cam_high"].shape == (5, 12, 16, 3)
+    assert not (repo / "record.log").exists()
 
 
 def test_failed_demos_retry_with_fresh_seeds(tmp_path):

@@ -3,7 +3,7 @@ import pytest
 
 import sim_envs
 from sim_envs.scene import CAMERAS, build_model, compose_xml, finger_to_gripper, gripper_to_finger
-from sim_envs.tasks import TASKS, get_task_class
+from sim_envs.tasks import TASKS, TaskRegistry
 
 ALL_TASKS = {
     "transfer_cube", "insertion", "handover_can", "lift_board", "hit_hammer", "open_lid", "open_toolbox",
@@ -12,8 +12,9 @@ ALL_TASKS = {
 
 
 def test_registry_names_all_ten_tasks():
-    assert set(TASKS) == ALL_TASKS
+    assert set(TASKS) == ALL_TASKS and len(TASKS) == 10
     assert sim_envs.TASKS is TASKS
+    assert TASKS["transfer_cube"].__name__ == "TransferCube" and "insertion" in TASKS
 
 
 def test_unknown_task_lists_known_ones():
@@ -21,10 +22,12 @@ def test_unknown_task_lists_known_ones():
         sim_envs.make_env("no_such_task", render=False)
 
 
-def test_missing_module_is_a_clear_error(monkeypatch):
-    monkeypatch.setitem(TASKS, "ghost", "ghost:Ghost")
+def test_missing_module_is_a_clear_error():
+    registry = TaskRegistry({"ghost": "ghost:Ghost"})
     with pytest.raises(NotImplementedError, match="sim_envs/tasks/ghost.py is not written yet"):
-        get_task_class("ghost")
+        registry["ghost"]
+    with pytest.raises(KeyError, match="known tasks: ghost"):
+        registry["phantom"]
 
 
 def test_scene_has_robot_cameras_and_actuators():

@@ -33,8 +33,14 @@ def make_dataset(directory: Path, episodes: int = 3, steps: int = 20, hw: tuple[
             frame = np.broadcast_to(base[:, None, None, :], (steps, *hw, 3)).copy()
             frame[:, c::4, :, c % 3] = 255  # a camera-specific stripe pattern
             images[cam] = frame
-        write_episode(directory / f"episode_{e}.hdf5", qpos=qpos, qvel=np.zeros_like(qpos), action=action,
-                      images=images, attrs={"fps": 50, "task": "tiny", "seed": e, "success": True})
+        write_episode(
+            directory / f"episode_{e}.hdf5",
+            qpos=qpos,
+            qvel=np.zeros_like(qpos),
+            action=action,
+            images=images,
+            attrs={"fps": 50, "task": "tiny", "seed": e, "success": True},
+        )
     return directory
 
 
@@ -43,14 +49,17 @@ def tiny_dataset(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return make_dataset(tmp_path_factory.mktemp("data") / "tiny")
 
 
-def _run_train(args: list[str], *, cwd: Path, timeout: float = 240, launcher: list[str] | None = None,
-               check: bool = True) -> subprocess.CompletedProcess:
+def _run_train(
+    args: list[str], *, cwd: Path, timeout: float = 240, launcher: list[str] | None = None, check: bool = True
+) -> subprocess.CompletedProcess:
     """`python train.py <args>` (or `launcher + [train.py] + args`), single-threaded, in `cwd`."""
     env = {**os.environ, "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "HYDRA_FULL_ERROR": "1"}
     cmd = (launcher or [sys.executable]) + [str(REPO / "train.py"), *args]
     proc = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
     if check and proc.returncode != 0:
-        raise AssertionError(f"train.py failed ({proc.returncode}):\n{proc.stdout[-3000:]}\n{proc.stderr[-5000:]}")
+        raise AssertionError(
+            f"train.py failed ({proc.returncode}):\n{proc.stdout[-3000:]}\n{proc.stderr[-5000:]}"
+        )
     return proc
 
 

@@ -25,8 +25,16 @@ CONF = Path(__file__).resolve().parents[2] / "conf"
 def main(dataset: str, out: str) -> None:
     register_resolvers()
     with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
-        cfg = compose(config_name="config", overrides=["model=iace_split", "train=smoke", f"task.dataset_dir={dataset}",
-                                                         "train.epochs=null", "train.max_steps=4"])
+        cfg = compose(
+            config_name="config",
+            overrides=[
+                "model=iace_split",
+                "train=smoke",
+                f"task.dataset_dir={dataset}",
+                "train.epochs=null",
+                "train.max_steps=4",
+            ],
+        )
     run_cfg = run_config_from_dict(OmegaConf.to_container(cfg, resolve=True))
     ctx = init_distributed("cpu")
     trainer = Trainer(run_cfg, RunDir(Path(out) / "run"), ctx)
@@ -35,7 +43,9 @@ def main(dataset: str, out: str) -> None:
     trainer.fit()
     state = {k: v.detach().contiguous() for k, v in trainer.policy.model.state_dict().items()}
     save_file(state, str(Path(out) / f"rank{ctx.rank}.safetensors"))
-    (Path(out) / f"rank{ctx.rank}.json").write_text(json.dumps({"order": order, "world_size": ctx.world_size}))
+    (Path(out) / f"rank{ctx.rank}.json").write_text(
+        json.dumps({"order": order, "world_size": ctx.world_size})
+    )
     shutdown_distributed()
 
 

@@ -17,9 +17,16 @@ CONF = Path(__file__).resolve().parents[2] / "conf"
 TASKS = sorted(p.stem for p in (CONF / "task").glob("*.yaml"))
 PROFILES = ("paper", "cpu", "smoke")
 DESIGN_TASKS = {
-    "fold_towel": "async", "handover_bag": "async", "hit_hammer": "async", "handover_can": "async",
-    "open_lid": "sync", "open_toolbox": "sync", "lift_place_towel": "sync", "lift_board": "sync",
-    "transfer_cube": "anchor", "insertion": "anchor",
+    "fold_towel": "async",
+    "handover_bag": "async",
+    "hit_hammer": "async",
+    "handover_can": "async",
+    "open_lid": "sync",
+    "open_toolbox": "sync",
+    "lift_place_towel": "sync",
+    "lift_board": "sync",
+    "transfer_cube": "anchor",
+    "insertion": "anchor",
 }
 
 
@@ -75,7 +82,9 @@ def test_unknown_names_fail_with_the_list(group: str, bad: str):
 def test_unknown_model_name_in_a_mapping_fails_with_the_registry():
     values = OmegaConf.to_container(_compose([]), resolve=True)
     values["model"]["name"] = "nope"
-    with pytest.raises(ValueError, match="known models: act, iace_single, iace_split, noiace_single, noiace_split"):
+    with pytest.raises(
+        ValueError, match="known models: act, iace_single, iace_split, noiace_single, noiace_split"
+    ):
         run_config_from_dict(values)
 
 
@@ -121,4 +130,6 @@ def test_launchers_compose():
     assert (slurm.partition, slurm.gpus_per_node, slurm.tasks_per_node) == ("gpu", 1, 1)
     local = _compose(["hydra/launcher=local"], hydra=True).hydra.launcher
     assert local._target_.endswith("JoblibLauncher") and local.n_jobs == 2
-    assert _compose(["hydra/launcher=submitit_slurm"], hydra=True).hydra.launcher._target_.endswith("SlurmLauncher")
+    assert _compose(["hydra/launcher=submitit_slurm"], hydra=True).hydra.launcher._target_.endswith(
+        "SlurmLauncher"
+    )

@@ -33,13 +33,25 @@ def _train_losses(run: Path) -> dict[int, float]:
 
 
 def test_resume_after_sigkill_matches_an_uninterrupted_run(tiny_dataset: Path, tmp_path: Path, run_train):
-    common = ["model=iace_split", "train=smoke", f"task.dataset_dir={tiny_dataset}", "train.epochs=null",
-              "train.max_steps=40", "train.ckpt_every_steps=3", "train.val_every_steps=4"]
+    common = [
+        "model=iace_split",
+        "train=smoke",
+        f"task.dataset_dir={tiny_dataset}",
+        "train.epochs=null",
+        "train.max_steps=40",
+        "train.ckpt_every_steps=3",
+        "train.val_every_steps=4",
+    ]
     full, killed = tmp_path / "full", tmp_path / "killed"
     run_train([*common, f"hydra.run.dir={full}"], cwd=tmp_path)
 
-    proc = subprocess.Popen([sys.executable, str(REPO / "train.py"), *common, f"hydra.run.dir={killed}"],
-                            cwd=tmp_path, env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    proc = subprocess.Popen(
+        [sys.executable, str(REPO / "train.py"), *common, f"hydra.run.dir={killed}"],
+        cwd=tmp_path,
+        env=ENV,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
     last, step_at_kill, deadline = killed / "checkpoints" / "last", 0, time.time() + 180
     while time.time() < deadline and proc.poll() is None:
         if (last / "train_state.json").exists():
@@ -52,7 +64,9 @@ def test_resume_after_sigkill_matches_an_uninterrupted_run(tiny_dataset: Path, t
                 break
         time.sleep(0.02)
     proc.wait(timeout=60)
-    assert proc.returncode == -signal.SIGKILL, f"run was not killed mid-way: {proc.stderr.read().decode()[-2000:]}"
+    assert proc.returncode == -signal.SIGKILL, (
+        f"run was not killed mid-way: {proc.stderr.read().decode()[-2000:]}"
+    )
     assert json.loads((killed / "run.json").read_text())["status"] == "running"
     assert 9 <= read_train_state(last)["progress"]["step"] < 40
 
@@ -61,14 +75,24 @@ def test_resume_after_sigkill_matches_an_uninterrupted_run(tiny_dataset: Path, t
     assert info["status"] == "complete" and info["step"] == 40
     for name in ("policy.safetensors", "train_state.safetensors"):
         _assert_same_tensors(load_file(full / "checkpoints/last" / name), load_file(last / name))
-    _assert_same_tensors(load_file(full / "checkpoints/best/policy.safetensors"),
-                         load_file(killed / "checkpoints/best/policy.safetensors"))
+    _assert_same_tensors(
+        load_file(full / "checkpoints/best/policy.safetensors"),
+        load_file(killed / "checkpoints/best/policy.safetensors"),
+    )
     assert _train_losses(killed) == _train_losses(full)  # every step logged once, same values
 
 
 def test_ddp_two_ranks_end_with_identical_weights(tiny_dataset: Path, tmp_path: Path):
-    cmd = [sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc_per_node=2",
-           str(REPO / "tests/training/ddp_worker.py"), str(tiny_dataset), str(tmp_path)]
+    cmd = [
+        sys.executable,
+        "-m",
+        "torch.distributed.run",
+        "--standalone",
+        "--nproc_per_node=2",
+        str(REPO / "tests/training/ddp_worker.py"),
+        str(tiny_dataset),
+        str(tmp_path),
+    ]
     proc = subprocess.run(cmd, cwd=tmp_path, env=ENV, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr[-4000:]
     w0, w1 = load_file(tmp_path / "rank0.safetensors"), load_file(tmp_path / "rank1.safetensors")
@@ -82,12 +106,23 @@ def test_ddp_two_ranks_end_with_identical_weights(tiny_dataset: Path, tmp_path: 
 
 
 def test_joblib_multirun_grid(tiny_dataset: Path, tmp_path: Path, run_train, find_runs):
-    args = ["-m", "hydra/launcher=local", "hydra.launcher.n_jobs=2", "model=act,noiace_split", "seed=0,1",
-            "train=smoke", f"task.dataset_dir={tiny_dataset}"]
+    args = [
+        "-m",
+        "hydra/launcher=local",
+        "hydra.launcher.n_jobs=2",
+        "model=act,noiace_split",
+        "seed=0,1",
+        "train=smoke",
+        f"task.dataset_dir={tiny_dataset}",
+    ]
     proc = run_train(args, cwd=tmp_path, timeout=400)
     assert "Joblib" in proc.stdout + proc.stderr
     runs = find_runs(tmp_path / "outputs")
     tags = sorted(r.name for r in runs)
-    assert tags == ["act_transfer_cube_s0", "act_transfer_cube_s1", "noiace_split_transfer_cube_s0",
-                    "noiace_split_transfer_cube_s1"]
+    assert tags == [
+        "act_transfer_cube_s0",
+        "act_transfer_cube_s1",
+        "noiace_split_transfer_cube_s0",
+        "noiace_split_transfer_cube_s1",
+    ]
     assert all(json.loads((r / "run.json").read_text())["status"] == "complete" for r in runs)

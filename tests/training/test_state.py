@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 import torch
 
+from act_iace.config import TrainConfig
 from act_iace.training.checkpoint import read_train_state, resolve_checkpoint, write_checkpoint
 from act_iace.training.hooks import TopKBySuccess
 from act_iace.training.optim import OptimConfig, WarmupCosine, build_optimizer, build_scheduler
-from act_iace.config import TrainConfig
 from act_iace.training.run_dir import RunDir
 from act_iace.training.sampler import ResumableSampler
 from act_iace.training.state_io import load_state, rng_state, save_state, set_rng_state
@@ -122,7 +122,10 @@ def test_top_k_hook_keeps_the_best_scores(tmp_path):
     scores = iter([0.2, 0.9, 0.5, 0.1])
     hook = TopKBySuccess(lambda d: next(scores), k=2)
     for step in (10, 20, 30, 40):
-        write_checkpoint(last, lambda d, s=step: [(d / n).write_text(str(s)) for n in ("policy.json", "policy.safetensors")])
+        write_checkpoint(
+            last,
+            lambda d, s=step: [(d / n).write_text(str(s)) for n in ("policy.json", "policy.safetensors")],
+        )
         hook(step, last)
     top = sorted(p.name for p in (tmp_path / "checkpoints" / "top").iterdir())
     assert top == ["step_20", "step_30"]

@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import pytest
 import torch
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
@@ -46,10 +45,18 @@ def test_all_five_models_train_from_one_command(tiny_dataset: Path, tmp_path: Pa
         assert policy.predict_chunk(obs).shape == (1, 8, 14)
 
 
-def test_non_finite_loss_stops_and_keeps_the_last_good_checkpoint(tiny_dataset: Path, tmp_path: Path, run_train, find_runs):
+def test_non_finite_loss_stops_and_keeps_the_last_good_checkpoint(
+    tiny_dataset: Path, tmp_path: Path, run_train, find_runs
+):
     # lr 1e30 makes the weights ~1e30 after one step, so the second forward overflows to inf/NaN
-    args = ["train=smoke", f"task.dataset_dir={tiny_dataset}", "model.optim.lr=1e30", "train.ckpt_every_steps=1",
-            "train.val_every_steps=1", "model.dropout=0"]
+    args = [
+        "train=smoke",
+        f"task.dataset_dir={tiny_dataset}",
+        "model.optim.lr=1e30",
+        "train.ckpt_every_steps=1",
+        "train.val_every_steps=1",
+        "model.dropout=0",
+    ]
     proc = run_train(args, cwd=tmp_path, check=False)
     assert proc.returncode != 0
     assert "non-finite loss at step 2" in proc.stderr
@@ -64,12 +71,16 @@ def test_non_finite_loss_stops_and_keeps_the_last_good_checkpoint(tiny_dataset: 
 def _tiny_cfg(dataset: Path, *overrides: str):
     register_resolvers()
     with initialize_config_dir(config_dir=str(REPO / "conf"), version_base="1.3"):
-        cfg = compose(config_name="config", overrides=["train=smoke", f"task.dataset_dir={dataset}", *overrides])
+        cfg = compose(
+            config_name="config", overrides=["train=smoke", f"task.dataset_dir={dataset}", *overrides]
+        )
     return run_config_from_dict(OmegaConf.to_container(cfg, resolve=True))
 
 
 def test_cached_features_give_the_same_loss_as_images(tiny_dataset: Path):
-    cfg = _tiny_cfg(tiny_dataset, "model=iace_split", "model.freeze_backbone=true", "train.feature_cache=true")
+    cfg = _tiny_cfg(
+        tiny_dataset, "model=iace_split", "model.freeze_backbone=true", "train.feature_cache=true"
+    )
     data = build_data(cfg)
     torch.manual_seed(0)
     policy = Policy(cfg.model, data.norm_stats).eval()
@@ -84,12 +95,24 @@ def test_cached_features_give_the_same_loss_as_images(tiny_dataset: Path):
 
 
 def test_feature_cache_run_learns(tiny_dataset: Path, tmp_path: Path, run_train, find_runs):
-    args = ["model=act", "train=smoke", f"task.dataset_dir={tiny_dataset}", "model.freeze_backbone=true",
-            "train.feature_cache=true", "train.epochs=null", "train.max_steps=40", "train.val_every_steps=20",
-            "model.kl_weight=0", "model.optim.lr=3e-3"]
+    args = [
+        "model=act",
+        "train=smoke",
+        f"task.dataset_dir={tiny_dataset}",
+        "model.freeze_backbone=true",
+        "train.feature_cache=true",
+        "train.epochs=null",
+        "train.max_steps=40",
+        "train.val_every_steps=20",
+        "model.kl_weight=0",
+        "model.optim.lr=3e-3",
+    ]
     run_train(args, cwd=tmp_path)
     (run,) = find_runs(tmp_path / "outputs")
-    losses = [r["train/l1"] for r in map(json.loads, (run / "metrics.jsonl").read_text().splitlines())
-              if "train/l1" in r]
+    losses = [
+        r["train/l1"]
+        for r in map(json.loads, (run / "metrics.jsonl").read_text().splitlines())
+        if "train/l1" in r
+    ]
     assert len(losses) == 40
     assert sum(losses[-5:]) / 5 < 0.85 * sum(losses[:5]) / 5, losses
