@@ -48,6 +48,10 @@ bench: venv  ## every benchmark; each prints one JSON object
 	$(PY) -m act_iace.bench model
 	$(PY) -m act_iace.bench train
 	$(PY) -m act_iace.bench sim
+	$(PY) -m act_iace.bench eval
+
+demo: venv  ## record 10 transfer_cube demos, train a small act policy, evaluate it, print the table (~7 min on 2 cores)
+	$(PY) experiments/demo.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache

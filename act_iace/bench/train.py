@@ -157,7 +157,7 @@ class ACTStyleLoop:
         self.optimizer.zero_grad()
         loss.backward()
         self.optimizer.step()
-        return {"train/loss": float(loss), "train/l1": float(l1)}
+        return {"train/loss": float(loss.detach()), "train/l1": float(l1.detach())}
 
 
 class OurLoop:

@@ -24,7 +24,6 @@ from act_iace.evaluation.latency import summarize_ms
 from act_iace.evaluation.run_spec import RunSpec, load_run_spec
 from act_iace.evaluation.video import tile_frames, write_mp4
 
-CONTROL_HZ = 50
 MODES = ("ensemble", "chunk")  # the names of act_iace.policy.ExecutionConfig
 CHECKPOINTS = ("best", "last")
 

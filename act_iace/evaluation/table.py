@@ -52,7 +52,7 @@ class ResultsTable:
     def cell(self, model: str, task: str, column: str) -> CellStats | None:
         return self.cells.get((model, task, column))
 
-    def caption(self) -> str:
+    def caption(self, missing: str = MISSING) -> str:
         def span(values: list[int]) -> str:
             lo, hi = min(values, default=0), max(values, default=0)
             return str(lo) if lo == hi else f"{lo}-{hi}"
@@ -61,7 +61,7 @@ class ResultsTable:
             f"Success rate (%): mean over {len(self.seeds)} training seed(s) "
             f"({', '.join(map(str, self.seeds))}) of {span(self.episodes)} evaluation episodes each "
             f"(checkpoint: {', '.join(self.checkpoints) or MISSING}); [95% Wilson interval from the "
-            f"episodes pooled over seeds]. {MISSING} = not evaluated."
+            f"episodes pooled over seeds]. {missing} = not evaluated."
         )
 
 
@@ -84,9 +84,11 @@ def build_table(records: Sequence[RunRecord | EvalResult], checkpoint: str | Non
             continue
         problems.extend(rec.problems)
         if rec.result is None:
-            if rec.status not in (None, "complete"):
+            if rec.status is not None:
                 problems.append(f"{rec.path}: status {rec.status!r}, not evaluated")
             continue
+        if rec.status not in (None, "complete"):  # e.g. a run stopped at a time limit: used, but said
+            problems.append(f"{rec.path}: evaluated although run.json status is {rec.status!r}")
         results.append((str(rec.path), rec.result))
     if checkpoint is not None:
         results = [(p, r) for p, r in results if r.checkpoint == checkpoint]
@@ -178,7 +180,8 @@ def _tex(s: str) -> str:
 
 
 def to_latex(table: ResultsTable) -> str:
-    out = [r"\begin{table*}[t]", r"\centering", rf"\caption{{{_tex(table.caption())}}}"]
+    """A `table*` with one tabular per block (async, sync, anchors); needs `\\usepackage{booktabs}`."""
+    out = [r"\begin{table*}[t]", r"\centering", rf"\caption{{{_tex(table.caption(missing='--'))}}}"]
     for title, tasks in _blocks(table):
         ncol = sum(len(t.columns) for t in tasks)
         out += [

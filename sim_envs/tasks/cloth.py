@@ -56,7 +56,10 @@ class FlexParams:
     thickness: float = 0.002
     edge_equality: bool = True
     edge_damping: float = 0.01
-    edge_solref: tuple[float, float] = (0.004, 1.0)  # stiffer than the default 0.02: < 2% stretch when dragged
+    edge_solref: tuple[float, float] = (
+        0.004,
+        1.0,
+    )  # stiffer than the default 0.02: < 2% stretch when dragged
     solref: tuple[float, float] = (0.002, 1.0)  # stiff, critically damped: vertices rest on the table
     solimp: tuple[float, float, float] = (0.95, 0.99, 0.001)
     margin: float = 0.002
@@ -211,7 +214,7 @@ class FlexHandle:
 
 @dataclass(frozen=True)
 class GraspAid:
-    """Connect cloth vertices to a closed gripper (see the module docstring). Call `update` each control step."""
+    """Connects cloth vertices to a closed gripper (see the module docstring); `update` once per control step."""
 
     close_below: float = 0.35  # normalised finger opening under which the pads count as closed
     open_above: float = 0.5  # opening above which held vertices are released
@@ -352,7 +355,9 @@ class ClothTask(Task):
         held = {s: bool(flex.held(env.data, s).size) for s in SIDES}
         return self.detect(flex.positions(env.data), held, reached)
 
-    def detect(self, pos: np.ndarray, held: Mapping[str, bool], reached: Mapping[str, bool]) -> dict[str, bool]:
+    def detect(
+        self, pos: np.ndarray, held: Mapping[str, bool], reached: Mapping[str, bool]
+    ) -> dict[str, bool]:
         raise NotImplementedError(f"{type(self).__name__}.detect")
 
 

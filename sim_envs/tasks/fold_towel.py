@@ -78,7 +78,9 @@ class FoldTowel(ClothTask):
         yaw = rng.uniform(*YAW_RANGE)
         return pose_state(TOWEL, np.array([cx, cy]), yaw)
 
-    def detect(self, pos: np.ndarray, held: Mapping[str, bool], reached: Mapping[str, bool]) -> dict[str, bool]:
+    def detect(
+        self, pos: np.ndarray, held: Mapping[str, bool], reached: Mapping[str, bool]
+    ) -> dict[str, bool]:
         folded, k = diagonal_fold(pos, CORNERS, TOWEL.size[0])
         holding = any(held.values())
         fold = folded and not holding
@@ -92,7 +94,9 @@ class FoldTowel(ClothTask):
         # the held corner pair (the fold's apex) is what a pick lifts; any corner above PICK_HEIGHT counts
         return bool(np.max(pos[CORNERS, 2]) > PICK_HEIGHT)
 
-    def demo_plan(self, env: SimEnv, state: dict[str, np.ndarray], rng: np.random.Generator, noise: float) -> Plan:
+    def demo_plan(
+        self, env: SimEnv, state: dict[str, np.ndarray], rng: np.random.Generator, noise: float
+    ) -> Plan:
         c = towel_corners(state)
         a = c[int(np.argmin(c[:, 0]))]  # corner the left arm lifts
         b = c[int(np.argmax(c[:, 0]))]  # opposite corner (the fold lands here, the right arm drags it)

@@ -51,7 +51,9 @@ FINAL = np.array([0.12, 0.50, 0.20])  # right grasp site at the end
 
 def bag_pose(state: Mapping[str, np.ndarray]) -> tuple[np.ndarray, float]:
     """Bag centre (3,) and yaw from a `sample_state` result (from the vertex displacements)."""
-    pos = rest_positions(BAG) + np.array([[state[f"bag_{i}_{a}"][0] for a in "xyz"] for i in range(BAG.nvert)])
+    pos = rest_positions(BAG) + np.array(
+        [[state[f"bag_{i}_{a}"][0] for a in "xyz"] for i in range(BAG.nvert)]
+    )
     nx, ny, nz = BAG.count
     d = pos[(nx - 1) * ny * nz] - pos[0]  # vertex (nx-1, 0, 0) minus vertex (0, 0, 0): the bag's x axis
     return pos.mean(axis=0), float(np.arctan2(d[1], d[0]))
@@ -71,20 +73,28 @@ class HandoverBag(ClothTask):
         yaw = rng.uniform(*YAW_RANGE)
         return pose_state(BAG, np.array([cx, cy]), yaw)
 
-    def detect(self, pos: np.ndarray, held: Mapping[str, bool], reached: Mapping[str, bool]) -> dict[str, bool]:
+    def detect(
+        self, pos: np.ndarray, held: Mapping[str, bool], reached: Mapping[str, bool]
+    ) -> dict[str, bool]:
         air = bool(off_table(pos, AIR).all())
         grasp = held.get("left", False) and air
-        handover = bool(reached.get("grasp")) and held.get("right", False) and not held.get("left", False) and air
+        handover = (
+            bool(reached.get("grasp")) and held.get("right", False) and not held.get("left", False) and air
+        )
         return {"grasp": bool(grasp), "handover": bool(handover)}
 
-    def demo_plan(self, env: SimEnv, state: dict[str, np.ndarray], rng: np.random.Generator, noise: float) -> Plan:
+    def demo_plan(
+        self, env: SimEnv, state: dict[str, np.ndarray], rng: np.random.Generator, noise: float
+    ) -> Plan:
         centre, yaw = bag_pose(state)
         axis = np.array([np.cos(yaw), np.sin(yaw), 0.0])
         half = 0.5 * BAG.size[0]
         top = centre[2] + 0.5 * BAG.size[2]
         up = np.array([0.0, 0.0, 1.0])
         ql = down_quat(yaw + np.pi / 2)  # left: from above, pads closing along the bag
-        qr = quat_from_axes(-axis, up)  # right: level, fingers pointing back along the bag, closing vertically
+        qr = quat_from_axes(
+            -axis, up
+        )  # right: level, fingers pointing back along the bag, closing vertically
         grab = centre - (half - INSET) * axis
         grab[2] = top
         # At the handover the bag keeps its yaw; its right end's mid-height is (length - 2 inset) along it

@@ -3,7 +3,6 @@
 from pathlib import Path
 
 import nbformat
-import pytest
 from nbclient import NotebookClient
 
 from act_iace.evaluation.rollout import EvalSettings, evaluate
@@ -11,7 +10,6 @@ from act_iace.evaluation.rollout import EvalSettings, evaluate
 ROOT = Path(__file__).resolve().parents[2]
 
 
-@pytest.mark.slow
 def test_results_notebook_runs(tmp_path, monkeypatch, make_run, make_policy_run):
     outputs = tmp_path / "outputs"
     run = make_policy_run(outputs)

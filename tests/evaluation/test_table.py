@@ -115,3 +115,14 @@ def test_cli_writes_each_format(outputs, tmp_path, capsys):
     captured = capsys.readouterr()
     assert "| iace_split |" in captured.out and "status 'failed'" in captured.err
     assert main([str(tmp_path / "nope")]) == 2
+
+
+def test_evaluated_unfinished_run_is_used_and_flagged(tmp_path, make_run):
+    make_run(
+        tmp_path, "act", "lift_board", 0, {"grasp": 2, "lift": 1}, episodes=4, kind="sync", status="failed"
+    )
+    make_run(tmp_path, "act", "lift_board", 1, None, status="complete")
+    t = build_table(find_runs(tmp_path))
+    assert t.cell("act", "lift_board", "lift").mean == 0.25
+    assert any("evaluated although run.json status is 'failed'" in p for p in t.problems)
+    assert any("status 'complete', not evaluated" in p for p in t.problems)

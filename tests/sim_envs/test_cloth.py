@@ -20,7 +20,9 @@ def env():
 def test_rest_positions_match_the_compiled_flexcomp(env):
     flex = env.task.flex(env)
     assert flex.nvert == TOWEL.nvert == 64
-    np.testing.assert_allclose(env.model.body_pos[flex.body_ids], cloth.rest_positions(env.task.flex_params), atol=1e-6)
+    np.testing.assert_allclose(
+        env.model.body_pos[flex.body_ids], cloth.rest_positions(env.task.flex_params), atol=1e-6
+    )
 
 
 def test_towel_rests_above_the_table(env):

@@ -73,7 +73,11 @@ def test_stage_flags_read_the_simulated_towel():
         assert env.task.stage_flags(env, {}) == {"fold": False, "pick": False, "place": False}
         flex.set_positions(env.model, env.data, folded_towel(ZONE_CENTRE))
         mujoco.mj_forward(env.model, env.data)
-        assert env.task.stage_flags(env, {"fold": True, "pick": True}) == {"fold": True, "pick": False, "place": True}
+        assert env.task.stage_flags(env, {"fold": True, "pick": True}) == {
+            "fold": True,
+            "pick": False,
+            "place": True,
+        }
     finally:
         env.close()
 

@@ -1,4 +1,4 @@
-"""lift_place_towel: stage detectors on constructed states, one arm alone fails (slow), demonstrator (slow)."""
+"""lift_place_towel: detectors on constructed states, one arm alone fails (slow), demonstrator (slow)."""
 
 import mujoco
 import numpy as np
@@ -38,6 +38,10 @@ def test_lift_needs_the_whole_towel_in_the_air(task):
     assert task.detect(flat(), NOBODY, {}) == {"lift": False, "place": False}
     assert task.detect(hanging(0.29), BOTH, {})["lift"]
     assert not task.detect(hanging(0.24), BOTH, {})["lift"]  # its lower edge still drags on the table
+    corner = hanging(0.5)
+    corner[:, 2] -= 0.2 * (np.arange(TOWEL.nvert) // N) / (N - 1)  # one corner high: hung by a corner
+    assert corner[:, 2].min() > 0.02
+    assert not task.detect(corner, {"left": True, "right": False}, {})["lift"]
 
 
 def test_place_needs_a_spread_released_towel_in_the_zone(task):
@@ -98,16 +102,20 @@ def test_one_arm_alone_cannot_lift_and_place(alone):
             held = max(held, flex.held(env.data, alone).size)
         assert held > 0  # the one arm did take its corner
         assert not info["stages"]["lift"] and not info["success"]
+        # and the towel does not lie spread in the zone either, whatever the stage order would allow
+        assert not env.task.detect(flex.positions(env.data), {"left": False, "right": False}, {"lift": True})[
+            "place"
+        ]
     finally:
         env.close()
 
 
 @pytest.mark.slow
 def test_demonstrator_succeeds():
-    # issue 6 asks >= 90% of 20 seeds; the CI budget runs 10 (20 seeds were measured, see docs/tasks.md)
+    # issue 6: >= 90% of 20 seeds, at twice the recorder's default demo_noise
     env = sim_envs.make_env("lift_place_towel", render=False)
     try:
-        results = [run_demo(env, seed, noise=1.0) for seed in range(10)]
+        results = [run_demo(env, seed, noise=1.0) for seed in range(20)]
     finally:
         env.close()
-    assert sum(r.success for r in results) >= 9, [r.stages for r in results]
+    assert sum(r.success for r in results) >= 18, [r.stages for r in results]
