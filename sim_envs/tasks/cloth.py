@@ -1,26 +1,29 @@
 """Deformable objects for the cloth tasks: MuJoCo flex towels and a soft bag, a grasp aid, cloth geometry.
 
-Builders return MJCF text (a `<mujoco>` root merged into the scene by sim_envs/scene.py):
+`flex_mjcf(params, dim)` returns MJCF text (a `<mujoco>` root that sim_envs/scene.py merges into the scene):
 
-* `towel_mjcf(params)`: a `flexcomp type="grid" dim="2"` sheet, `count x count` vertices, each vertex a
-  body with three world-axis slide joints (flexcomp `dof="full"`), kept together by edge equality
-  constraints (near-inextensible, as woven cloth) plus a weak bending term (`elasticity elastic2d="bend"`).
-* `bag_mjcf(params)`: a `flexcomp type="grid" dim="3"` soft body (a filled cloth pouch), volumetric
-  elasticity, no edge equality.
+* towel, `dim=2`: a `flexcomp type="grid"` sheet of count x count vertices, each vertex a body with three
+  world-axis slide joints (flexcomp `dof="full"`), held together by edge equality constraints (nearly
+  inextensible, as woven cloth) plus a weak bending term (`elasticity elastic2d="bend"`);
+* bag, `dim=3`: a tetrahedral flexcomp grid held by softened edge equality constraints (a squashy pouch;
+  MuJoCo forbids combining them with `elasticity young`).
 
-Both come with the grasp aid's `<connect>` equalities (inactive), one per (gripper, vertex).
+Each comes with the grasp aid's inactive `<connect>` equalities, one per (gripper, vertex). The flex uses
+contact bit 2: it collides with itself and with the table (whose conaffinity `ClothTask.edit_spec` extends)
+but not with the robot, whose finger meshes otherwise snag the sheet.
 
-Grasp aid (documented as such in docs/tasks.md): a thin sheet lying on a table cannot be pinched by
-MuJoCo's finger meshes reliably (the fingertips meet the table first, and a one-layer sheet of 4 mm
-spheres slips out of two convex pads). So when a gripper's fingers are closed (normalised opening
-below `close_below`) and cloth vertices lie in the region between its pads, the nearest `max_vertices`
-of them are attached to the gripper body with `<connect>` constraints; opening the fingers past
-`open_above` releases them. The aid's whole state lives in the env's `data.eq_active` and the
-constraint anchors in `model.eq_data`, so it resets with the physics state and needs no Python state.
+Grasp aid (a documented simplification, see docs/tasks.md): when a gripper's fingers are closing and
+nearly closed (normalised opening below `close_below`) and cloth vertices lie in the box between its
+pads, the nearest `max_vertices` of them are attached to the gripper body by `<connect>` constraints;
+opening the fingers past `open_above` releases them. Pinching a 4 mm sheet lying on the table between
+MuJoCo's convex finger meshes through contact and friction was not attempted (the fingertips would have
+to get under the sheet).
+The aid's state lives in the env's `data.eq_active` and `model.eq_data` anchors, so it resets with the
+physics and keeps no Python state. It runs from `ClothTask.stage_flags`, the base's only per-step hook.
 
-Vertex joints are unnamed in a flexcomp; `name_vertex_joints(spec, prefix, nvert)` names them
-`<prefix>_<i>_{x,y,z}` so that a task's `sample_state` can place the cloth with `{joint: qpos}` entries
-(a slide joint's qpos is the vertex's displacement from its compiled position along that world axis).
+Vertex joints are unnamed in a flexcomp; `name_vertex_joints` names them `<flex>_<i>_{x,y,z}` so that a
+task's `sample_state` places the cloth with `{joint: qpos}` entries (a slide joint's qpos is the vertex's
+displacement from its compiled position along that world axis).
 """
 
 from __future__ import annotations
@@ -32,7 +35,7 @@ from typing import TYPE_CHECKING, ClassVar
 import mujoco
 import numpy as np
 
-from sim_envs.scene import SIDES, TABLE_GEOM, arm_prefix, finger_to_gripper
+from sim_envs.scene import SIDES, TABLE_GEOM, arm_prefix, finger_to_gripper, finger_vel_to_gripper
 from sim_envs.task import Task
 
 if TYPE_CHECKING:
@@ -191,6 +194,7 @@ class FlexHandle:
         self.eq_ids = {s: model.eq(grasp_eq_name(s, p.name, 0)).id + np.arange(self.nvert) for s in SIDES}
         self.grippers = {s: model.body(f"{arm_prefix(s)}/gripper_link").id for s in SIDES}
         self.finger_qadr = {s: int(model.joint(f"{arm_prefix(s)}/left_finger").qposadr[0]) for s in SIDES}
+        self.finger_dofadr = {s: int(model.joint(f"{arm_prefix(s)}/left_finger").dofadr[0]) for s in SIDES}
 
     def set_positions(self, model: mujoco.MjModel, data: mujoco.MjData, pos: np.ndarray) -> None:
         """Put the vertices at world positions (N, 3) (zero velocity); call mj_forward after."""
@@ -214,7 +218,7 @@ class FlexHandle:
 
 @dataclass(frozen=True)
 class GraspAid:
-    """Connects cloth vertices to a closed gripper (see the module docstring); `update` once per control step."""
+    """Attaches cloth vertices to a closed gripper (module docstring); call `update` every control step."""
 
     close_below: float = 0.35  # normalised finger opening under which the pads count as closed
     open_above: float = 0.5  # opening above which held vertices are released
@@ -222,16 +226,19 @@ class GraspAid:
     region_y: float = 0.03  # half-width across the pads
     region_z: float = 0.032  # half-height of the pads
     max_vertices: int = 4  # enough to take both layers of a folded corner
+    closing_speed: float = 0.1  # normalised opening per second the fingers must be closing at
 
     def update(self, model: mujoco.MjModel, data: mujoco.MjData, flex: FlexHandle) -> None:
         verts = None
         for side in SIDES:
             opening = float(finger_to_gripper(data.qpos[flex.finger_qadr[side]]))
+            closing = float(finger_vel_to_gripper(data.qvel[flex.finger_dofadr[side]])) < -self.closing_speed
             eq = flex.eq_ids[side]
             if opening > self.open_above:
                 data.eq_active[eq] = 0
                 continue
-            if opening > self.close_below or data.eq_active[eq].any():
+            # attach only while the pads are closing: a closed gripper swept into cloth does not pick it up
+            if opening > self.close_below or not closing or data.eq_active[eq].any():
                 continue
             if verts is None:
                 verts = flex.positions(data)

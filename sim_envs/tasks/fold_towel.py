@@ -10,11 +10,12 @@ corners and drags the folded triangle into the zone marked on the right of the t
 Stages (latched by the env, each requires the previous one):
   fold   the towel is folded along a diagonal (one corner within 20% of the edge length of its opposite
          corner and above it, the other two corners still spread) and no gripper holds it;
-  pick   a gripper holds the folded towel with its held vertices >= 3 cm above the table;
-  place  >= 90% of the vertices are inside the zone, the towel is still folded and nothing holds it.
+  pick   after fold: a gripper holds the towel with one of its corners > 3 cm above the table;
+  place  after pick: >= 90% of the vertices are inside the zone, the towel is still folded and nothing
+         holds it.
 
 Order matters: pick and place only count on a folded towel, so dragging the flat towel into the zone
-first scores nothing (tested); and the right arm cannot fold (the corner to lift is out of its reach).
+first scores nothing (tested on constructed states).
 """
 
 from __future__ import annotations
@@ -81,18 +82,14 @@ class FoldTowel(ClothTask):
     def detect(
         self, pos: np.ndarray, held: Mapping[str, bool], reached: Mapping[str, bool]
     ) -> dict[str, bool]:
-        folded, k = diagonal_fold(pos, CORNERS, TOWEL.size[0])
+        folded, _ = diagonal_fold(pos, CORNERS, TOWEL.size[0])
         holding = any(held.values())
         fold = folded and not holding
-        pick = bool(reached.get("fold")) and holding and self._lifted(pos, k)
+        lifted = bool(np.max(pos[CORNERS, 2]) > PICK_HEIGHT)  # a pick takes the folded towel by a corner
+        pick = bool(reached.get("fold")) and holding and lifted
         inside = float(np.mean(in_zone(pos, ZONE_CENTRE, ZONE_HALF)))
         place = bool(reached.get("pick")) and folded and not holding and inside >= PLACE_FRACTION
         return {"fold": bool(fold), "pick": bool(pick), "place": bool(place)}
-
-    @staticmethod
-    def _lifted(pos: np.ndarray, k: int) -> bool:
-        # the held corner pair (the fold's apex) is what a pick lifts; any corner above PICK_HEIGHT counts
-        return bool(np.max(pos[CORNERS, 2]) > PICK_HEIGHT)
 
     def demo_plan(
         self, env: SimEnv, state: dict[str, np.ndarray], rng: np.random.Generator, noise: float

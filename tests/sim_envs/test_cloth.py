@@ -130,3 +130,24 @@ def test_grasp_aid_attaches_only_to_a_closed_gripper_over_the_cloth():
         assert flex.held(e.data, "left").size == 0
     finally:
         e.close()
+
+
+def test_grasp_aid_needs_closing_pads_around_the_cloth(env, sim_helpers):
+    """Closed but still fingers swept onto the towel take nothing; closing there takes the corner."""
+    from sim_envs.demo import down_quat
+    from sim_envs.scene import FINGER_CLOSED, FINGER_OPEN, arm_prefix
+
+    env.reset(0)
+    flex = env.task.flex(env)
+    corner = flex.positions(env.data)[cloth.grid_corners(TOWEL.count)[0]]
+    nearly_closed = FINGER_CLOSED + 0.2 * (FINGER_OPEN - FINGER_CLOSED)
+    sim_helpers.place_arm(env, "left", corner + [0.004, 0.004, 0.034], down_quat(0.0), nearly_closed)
+    mujoco.mj_forward(env.model, env.data)
+    env.task.stage_flags(env, {})
+    assert flex.held(env.data, "left").size == 0  # not closing
+    dof = env.model.joint(f"{arm_prefix('left')}/left_finger").dofadr[0]
+    env.data.qvel[dof] = -0.02  # m/s: the pads are closing
+    env.task.stage_flags(env, {})
+    held = flex.held(env.data, "left")
+    assert 1 <= held.size <= 4 and cloth.grid_corners(TOWEL.count)[0] in held
+    assert flex.held(env.data, "right").size == 0
