@@ -115,7 +115,7 @@ class ACTStyleLoop:
 
     def __init__(self, paths: list[Path], cameras: list[str], args: argparse.Namespace) -> None:
         with h5py.File(paths[0], "r") as f:
-            episode_len = f["/action"].shape[0]
+            episode_len = max(f["/action"].shape[0], MODEL_KW["chunk_size"])  # ACT pads to the episode length
         q = np.concatenate([h5py.File(p, "r")["/observations/qpos"][()] for p in paths])
         a = np.concatenate([h5py.File(p, "r")["/action"][()] for p in paths])
         stats = {

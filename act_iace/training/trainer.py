@@ -112,6 +112,7 @@ class Trainer:
             self.data.train, num_replicas=ctx.world_size, rank=ctx.rank, shuffle=True, seed=cfg.seed
         )
         self.loader = self._loader(self.data.train, self.sampler)
+        self.val_loader: DataLoader | None = None  # built on first validation
         self.steps_per_epoch = math.ceil(self.sampler.num_samples / t.batch_size)
         epoch_steps = t.epochs * self.steps_per_epoch if t.epochs is not None else math.inf
         self.total_steps = int(min(epoch_steps, t.max_steps if t.max_steps is not None else math.inf))
@@ -226,7 +227,7 @@ class Trainer:
     def validate(self) -> dict[str, float] | None:
         if len(self.data.val) == 0:
             return None
-        if not hasattr(self, "val_loader"):
+        if self.val_loader is None:
             sampler = ResumableSampler(
                 self.data.val, num_replicas=self.ctx.world_size, rank=self.ctx.rank, shuffle=False
             )

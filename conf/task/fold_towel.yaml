@@ -1,11 +1,11 @@
 # Task `fold_towel` (async). Stages from DESIGN §5.
-# episode_len is in 50 Hz control steps; the sim task (sim_envs) may change it: keep them equal.
+# episode_len is in 50 Hz control steps and equals the sim task's (tests/test_task_configs.py checks it).
 name: fold_towel
 kind: async
 stages: [fold, pick, place]
 dataset_dir: data/fold_towel
 cameras: [cam_high, cam_low, cam_left_wrist, cam_right_wrist]
 image_size: [480, 640]  # (H, W) the policy sees; frames are resized to it (ALOHA native)
-episode_len: 700
+episode_len: 450
 state_dim: 14
 stride: 2  # 50 Hz recording -> 25 Hz training (the paper)

@@ -1,5 +1,5 @@
 # Task `insertion` (anchor). ACT's sim task; stages are ACT's reward stages (both grasped, peg touches socket, inserted).
-# episode_len is in 50 Hz control steps; the sim task (sim_envs) may change it: keep them equal.
+# episode_len is in 50 Hz control steps and equals the sim task's (tests/test_task_configs.py checks it).
 name: insertion
 kind: anchor
 stages: [grasp, contact, insert]

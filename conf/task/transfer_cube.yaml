@@ -1,5 +1,5 @@
 # Task `transfer_cube` (anchor). ACT's sim task; stages are ACT's reward stages (touched, lifted, transferred).
-# episode_len is in 50 Hz control steps; the sim task (sim_envs) may change it: keep them equal.
+# episode_len is in 50 Hz control steps and equals the sim task's (tests/test_task_configs.py checks it).
 name: transfer_cube
 kind: anchor
 stages: [touch, lift, transfer]

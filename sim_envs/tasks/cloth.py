@@ -28,6 +28,7 @@ displacement from its compiled position along that world axis).
 
 from __future__ import annotations
 
+import xml.etree.ElementTree as ET
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, ClassVar
@@ -59,10 +60,8 @@ class FlexParams:
     thickness: float = 0.002
     edge_equality: bool = True
     edge_damping: float = 0.01
-    edge_solref: tuple[float, float] = (
-        0.004,
-        1.0,
-    )  # stiffer than the default 0.02: < 2% stretch when dragged
+    # edge constraints stiffer than MuJoCo's default 0.02 s: a dragged towel stretches < 2% instead of 17%
+    edge_solref: tuple[float, float] = (0.004, 1.0)
     solref: tuple[float, float] = (0.002, 1.0)  # stiff, critically damped: vertices rest on the table
     solimp: tuple[float, float, float] = (0.95, 0.99, 0.001)
     margin: float = 0.002
@@ -129,8 +128,6 @@ def flex_mjcf(p: FlexParams, dim: int) -> str:
 
 def merge_mjcf(*docs: str) -> str:
     """Concatenate the sections of several `<mujoco>` documents (flex builders + a task's own MJCF)."""
-    import xml.etree.ElementTree as ET
-
     root = ET.Element("mujoco")
     for doc in docs:
         for section in ET.fromstring(doc):
@@ -151,7 +148,7 @@ def name_vertex_joints(spec: mujoco.MjSpec, prefix: str, nvert: int, damping: fl
             raise ValueError(f"flex {prefix!r}: vertex body {prefix}_{i} missing or without 3 slide joints")
         for joint, axis in zip(body.joints, AXES):
             joint.name = f"{prefix}_{i}_{axis}"
-            joint.damping = [damping, 0.0, 0.0]  # mujoco 3.8: (linear, higher-order terms)
+            joint.damping = [damping, 0.0, 0.0]  # mujoco 3.8: linear term, then the dampingpoly terms
 
 
 def rest_positions(p: FlexParams) -> np.ndarray:

@@ -32,7 +32,10 @@ def _train_losses(run: Path) -> dict[int, float]:
     return {r["step"]: r["train/loss"] for r in records if "train/loss" in r}
 
 
-def test_resume_after_sigkill_matches_an_uninterrupted_run(tiny_dataset: Path, tmp_path: Path, run_train):
+@pytest.mark.parametrize("cache", [False, True], ids=["end_to_end", "feature_cache"])
+def test_resume_after_sigkill_matches_an_uninterrupted_run(
+    tiny_dataset: Path, tmp_path: Path, run_train, cache
+):
     common = [
         "model=iace_split",
         "train=smoke",
@@ -42,6 +45,8 @@ def test_resume_after_sigkill_matches_an_uninterrupted_run(tiny_dataset: Path, t
         "train.ckpt_every_steps=3",
         "train.val_every_steps=4",
     ]
+    if cache:
+        common += ["model.freeze_backbone=true", "train.feature_cache=true"]
     full, killed = tmp_path / "full", tmp_path / "killed"
     run_train([*common, f"hydra.run.dir={full}"], cwd=tmp_path)
 
@@ -126,3 +131,32 @@ def test_joblib_multirun_grid(tiny_dataset: Path, tmp_path: Path, run_train, fin
         "noiace_split_transfer_cube_s1",
     ]
     assert all(json.loads((r / "run.json").read_text())["status"] == "complete" for r in runs)
+
+
+def test_train_benchmark_prints_one_json_object(capsys):
+    from act_iace.bench.train import main
+
+    main(
+        [
+            "--models",
+            "act",
+            "--steps",
+            "3",
+            "--warmup",
+            "0",
+            "--episodes",
+            "2",
+            "--length",
+            "20",
+            "--workers",
+            "0",
+        ]
+    )
+    out = json.loads(capsys.readouterr().out)
+    assert set(out["subjects"]) == {"baseline_original_act", "act", "act+cache"}
+    assert set(out["ratio_vs_baseline"]) == {"act", "act+cache"}
+    for subject in out["subjects"].values():
+        assert subject["samples_per_s"] > 0 and subject["gflop_per_step"] > 0
+    # the baseline computes 6 dead decoder layers forward; the cached run skips the backbone
+    flops = {k: v["gflop_per_step"] for k, v in out["subjects"].items()}
+    assert flops["baseline_original_act"] > flops["act"] > flops["act+cache"]
