@@ -37,7 +37,7 @@ from act_iace.config import TaskConfig, TrainConfig
 from act_iace.data.episode import write_episode
 from act_iace.models import ModelConfig, build_model, gaussian_kl
 from act_iace.training.distributed import DistContext
-from act_iace.training.optim import OptimConfig, build_optimizer, build_scheduler
+from act_iace.training.optim import OptimConfig, build_optimizer
 from act_iace.training.run_config import RunConfig, needs_wrist_cameras
 from act_iace.training.run_dir import RunDir
 from act_iace.training.trainer import Trainer
@@ -244,9 +244,9 @@ class Subject:
         }
 
 
-def freeze_stem(model: torch.nn.Module) -> None:
-    """As ACT (DETR's BackboneBase): only layer2-4 of the ResNet train; conv1/bn1/layer1 are frozen."""
-    model.backbone.body[:5].requires_grad_(False)
+def trainable_backbone(model: torch.nn.Module) -> list[str]:
+    """Backbone parameters that train (ModelConfig.backbone_trainable; by default ACT's layer2-4)."""
+    return [n for n, p in model.backbone.named_parameters() if p.requires_grad]
 
 
 def main(argv: list[str]) -> None:
@@ -279,6 +279,7 @@ def main(argv: list[str]) -> None:
             "lr": args.lr,
             "cpu_count": os.cpu_count(),
             "backbone_trained": "layer2-4 (conv1/layer1 frozen, as ACT/DETR); +cache: none",
+            "backbone_trainable_params": None,
         },
         "matmul_peak_gflop_per_s": round(peak, 2),
         "subjects": {},
@@ -289,20 +290,17 @@ def main(argv: list[str]) -> None:
         write_dataset(data, args.episodes, args.length, (120, 160))
         paths = sorted(data.glob("episode_*.hdf5"))
         baseline = ACTStyleLoop(paths, ["cam_high"], args)
-        freeze_stem(baseline.model)
-        baseline.optimizer = build_optimizer(baseline.model, OptimConfig(lr=args.lr, lr_backbone=args.lr))
+        baseline_trainable = trainable_backbone(baseline.model)
         # the original ACT leaves denormal floats on (slow Adam moments on CPUs); ours flushes them
         subjects = {"baseline_original_act": Subject(baseline, args, flush_denormal=False)}
         meta = {"baseline_original_act": {"cameras": ["cam_high"], "dec_layers_computed": 7}}
+        out["config"]["backbone_trainable_params"] = len(baseline_trainable)
         for model in models:
             for cache in (False, True) if not args.no_cache_runs else (False,):
                 name = f"{model}+cache" if cache else model
                 loop = OurLoop(model, cache, data, Path(tmp) / name, args)
-                if not cache:
-                    freeze_stem(loop.trainer.policy.model)
-                    tr = loop.trainer
-                    tr.optimizer = build_optimizer(tr.policy, tr.cfg.optim)
-                    tr.scheduler = build_scheduler(tr.optimizer, tr.cfg.train, tr.total_steps)
+                if not cache and trainable_backbone(loop.trainer.policy.model) != baseline_trainable:
+                    raise RuntimeError(f"bench train: {name} trains other backbone layers than the baseline")
                 subjects[name] = Subject(loop, args, flush_denormal=loop.trainer.cfg.train.flush_denormal)
                 meta[name] = {"cameras": loop.cameras, "setup_s": round(loop.setup_s, 2)}
         for _ in range(

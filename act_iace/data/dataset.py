@@ -2,6 +2,7 @@
 
 Sample (see docs/interfaces.md): ``qpos (D,)`` float32, ``images (N_cam, 3, H, W)`` uint8, ``action (K, D)``
 float32 (zero past the episode end), ``is_pad (K,)`` bool, ``frame ()`` int64 (global cache index).
+With ``with_images=False`` there is no ``images`` key (a feature-cache run looks frames up by ``frame``).
 """
 
 from __future__ import annotations
@@ -34,12 +35,15 @@ def hwc_to_chw(frames: np.ndarray) -> np.ndarray:
 class ChunkDataset(Dataset):
     """Samples over the frames of ``episodes`` (all when None) of an `EpisodeCache`."""
 
-    def __init__(self, cache: EpisodeCache, episodes: Sequence[int] | None, chunk_size: int) -> None:
+    def __init__(
+        self, cache: EpisodeCache, episodes: Sequence[int] | None, chunk_size: int, with_images: bool = True
+    ) -> None:
         if chunk_size < 1:
             raise ValueError(f"chunk_size: must be >= 1, got {chunk_size}")
         self.cache = cache
         self.episodes = list(range(cache.n_episodes)) if episodes is None else [int(e) for e in episodes]
         self.chunk_size = int(chunk_size)
+        self.with_images = bool(with_images)
         frames = [cache.episode_frames(e) for e in self.episodes]
         ends = [np.full(len(f), cache.offsets[e + 1], dtype=np.int64) for f, e in zip(frames, self.episodes)]
         self.frames = np.concatenate(frames) if frames else np.zeros(0, dtype=np.int64)
@@ -55,14 +59,15 @@ class ChunkDataset(Dataset):
         action = np.zeros((k, cache.action.shape[1]), dtype=np.float32)
         action[:n] = cache.action[frame : frame + n]
         is_pad = np.arange(k) >= n
-        images = hwc_to_chw(cache.images[frame])  # (N, 3, H, W), a copy: samples never alias the cache
-        return {
+        sample = {
             "qpos": torch.from_numpy(cache.qpos[frame].copy()),
-            "images": torch.from_numpy(images),
             "action": torch.from_numpy(action),
             "is_pad": torch.from_numpy(is_pad),
             "frame": torch.tensor(frame, dtype=torch.int64),
         }
+        if self.with_images:  # (N, 3, H, W), a copy: samples never alias the cache
+            sample["images"] = torch.from_numpy(hwc_to_chw(cache.images[frame]))
+        return sample
 
 
 class DataBundle(NamedTuple):
@@ -89,12 +94,14 @@ def build_datasets(
     memory_budget_bytes: int = DEFAULT_MEMORY_BUDGET,
     cache_dir: str | Path | None = None,
     workers: int = 2,
+    with_images: bool = True,
 ) -> DataBundle:
     """Episodes of ``data_dir`` -> cache -> seeded split -> train/val `ChunkDataset` + `NormStats`.
 
     ``split`` reuses a saved split (resume); it must name the same files. ``max_episodes`` keeps the first
     N episodes (numeric order). Norm stats come from the training episodes only (downsampled steps).
     Save ``bundle.norm_stats`` and ``bundle.split`` with the run (``norm_stats.json``, ``split.json``).
+    ``with_images=False``: samples carry no ``images`` (the frames stay in ``bundle.cache.images``).
     """
     paths = list_episodes(data_dir)
     if max_episodes is not None:
@@ -110,6 +117,6 @@ def build_datasets(
         paths, cameras, image_size, stride, state_dim, memory_budget_bytes, cache_dir, workers
     )
     stats = NormStats.compute(cache.qpos_of(split.train), cache.action_of(split.train), std_min)
-    train = ChunkDataset(cache, split.train, chunk_size)
-    val = ChunkDataset(cache, split.val, chunk_size)
+    train = ChunkDataset(cache, split.train, chunk_size, with_images)
+    val = ChunkDataset(cache, split.val, chunk_size, with_images)
     return DataBundle(train, val, stats, split, cache)

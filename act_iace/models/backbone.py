@@ -7,6 +7,7 @@ file is found the backbone keeps its random init and a warning says so.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import warnings
 from pathlib import Path
@@ -56,6 +57,16 @@ class ResNet18Backbone(nn.Module):
         self.register_buffer("std", torch.tensor(IMAGENET_STD).view(1, 3, 1, 1), persistent=False)
         if cfg.freeze_backbone:
             self.body.requires_grad_(False)
+        elif cfg.backbone_trainable == "layer2+":  # ACT/DETR's BackboneBase: conv1, bn1, layer1 stay fixed
+            self.stem.requires_grad_(False)
+
+    @property
+    def stem(self) -> nn.Sequential:
+        """conv1, bn1, relu, maxpool, layer1: the part ACT never trains."""
+        return self.body[:5]
+
+    def stem_frozen(self) -> bool:
+        return not any(p.requires_grad for p in self.stem.parameters())
 
     @staticmethod
     def _load_pretrained(net: nn.Module, explicit: str | None) -> bool:
@@ -79,4 +90,8 @@ class ResNet18Backbone(nn.Module):
         return True
 
     def forward(self, images: torch.Tensor) -> torch.Tensor:
-        return self.body((images - self.mean) / self.std)
+        # A frozen stem on inputs that need no gradient: no autograd graph (saved activations) for it.
+        skip_grad = torch.is_grad_enabled() and not images.requires_grad and self.stem_frozen()
+        with torch.no_grad() if skip_grad else contextlib.nullcontext():
+            x = self.stem((images - self.mean) / self.std)
+        return self.body[5:](x)

@@ -14,6 +14,7 @@ from typing import Any
 
 DEFAULT_CAMERAS = ("cam_high", "cam_low", "cam_left_wrist", "cam_right_wrist")
 BACKBONES = ("resnet18",)
+BACKBONE_TRAINABLE = ("layer2+", "all")
 IACE_INPUTS = ("tokens", "cls", "none")
 IACE_MEMORIES = ("all", "global")
 
@@ -48,6 +49,7 @@ class ModelConfig:
     pretrained_backbone: bool = True  # ImageNet weights from the local torch hub cache only
     backbone_weights: str | None = None  # explicit path to a resnet18 state dict (.pth or .safetensors)
     freeze_backbone: bool = False
+    backbone_trainable: str = "layer2+"  # unless frozen: "layer2+" (ACT/DETR: conv1..layer1 fixed) | "all"
 
     def __post_init__(self) -> None:
         self.camera_names = list(self.camera_names)
@@ -86,6 +88,7 @@ class ModelConfig:
             "iace_input": IACE_INPUTS,
             "iace_memory": IACE_MEMORIES,
             "activation": ("relu", "gelu"),
+            "backbone_trainable": BACKBONE_TRAINABLE,
         }
         for key, allowed in choices.items():
             if getattr(self, key) not in allowed:

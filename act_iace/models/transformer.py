@@ -52,6 +52,26 @@ class EncoderLayer(nn.Module):
         src = self.norm1(src + self.dropout1(self.self_attn(q, q, src, key_padding_mask=key_padding_mask)[0]))
         return self.norm2(src + self.dropout2(self._ff(src)))
 
+    def forward_first(
+        self, src: torch.Tensor, pos: torch.Tensor | None, key_padding_mask: torch.Tensor | None = None
+    ) -> torch.Tensor:
+        """`forward(...)[:, :1]` computed for that token alone: (B, L, E) -> (B, 1, E).
+
+        Attention, norms and feed-forward act per query, so only the first query needs them; keys and
+        values still cover every token.
+        """
+        head = slice(0, 1)
+        if self.pre_norm:
+            x = self.norm1(src)
+            k = _with_pos(x, pos)
+            out = self.self_attn(k[:, head], k, x, key_padding_mask=key_padding_mask)[0]
+            first = src[:, head] + self.dropout1(out)
+            return first + self.dropout2(self._ff(self.norm2(first)))
+        k = _with_pos(src, pos)
+        out = self.self_attn(k[:, head], k, src, key_padding_mask=key_padding_mask)[0]
+        first = self.norm1(src[:, head] + self.dropout1(out))
+        return self.norm2(first + self.dropout2(self._ff(first)))
+
 
 class DecoderLayer(nn.Module):
     def __init__(self, cfg: ModelConfig) -> None:
@@ -104,6 +124,16 @@ class Encoder(nn.Module):
         for layer in self.layers:
             src = layer(src, pos, key_padding_mask)
         return self.norm(src)
+
+    def forward_first(
+        self, src: torch.Tensor, pos: torch.Tensor | None, key_padding_mask: torch.Tensor | None = None
+    ) -> torch.Tensor:
+        """`forward(...)[:, 0]` without computing the other tokens' outputs in the last layer: (B, E)."""
+        if not self.layers:
+            return self.norm(src[:, 0])
+        for layer in self.layers[:-1]:
+            src = layer(src, pos, key_padding_mask)
+        return self.norm(self.layers[-1].forward_first(src, pos, key_padding_mask)[:, 0])
 
 
 class Decoder(nn.Module):

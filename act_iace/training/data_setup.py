@@ -22,6 +22,10 @@ class TrainData:
     split: Split
     frames: np.ndarray  # (F, N_cam, H, W, 3) uint8, indexed by a sample's `frame`
 
+    def skip_images(self) -> None:
+        """Samples stop carrying `images` (once a feature cache replaces them): no per-sample frame copy."""
+        self.train.with_images = self.val.with_images = False
+
 
 def build_data(cfg: RunConfig, resume_root: Path | None = None) -> TrainData:
     """Episodes of `task.dataset_dir` -> cache -> split (reused from `resume_root/split.json`) -> datasets."""

@@ -102,6 +102,7 @@ class Trainer:
                 dtype=t.feature_cache_dtype,
                 progress=t.progress and ctx.is_main,
             )
+            self.data.skip_images()  # the loader then copies no frames (features come from the cache)
         self.loss_module: nn.Module = _LossModule(self.policy)
         if ctx.distributed:
             ids = [ctx.device.index] if self.cuda else None

@@ -24,6 +24,7 @@ backbone: resnet18
 pretrained_backbone: true       # ImageNet weights from the local torch hub cache only; random init + warning otherwise
 backbone_weights: null          # explicit path to resnet18 weights (.pth / .safetensors)
 freeze_backbone: false
+backbone_trainable: layer2+           # when not frozen: layer2+ (ACT/DETR: conv1/bn1/layer1 fixed) | all
 optim:                          # read by the training worker (AdamW)
   lr: 1.0e-5
   lr_backbone: 1.0e-5

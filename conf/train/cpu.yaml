@@ -21,7 +21,7 @@ train:
   profile: cpu
   batch_size: 16
   epochs: 40
-  max_steps: 4000
+  max_steps: 9000
   val_fraction: 0.2
   val_every_steps: 0
   val_max_batches: 20

@@ -351,11 +351,12 @@ class ClothTask(Task):
     def flex(self, env: SimEnv) -> FlexHandle:
         return FlexHandle(env.model, self.flex_params)
 
+    def after_physics(self, env: SimEnv) -> None:
+        # Once per 50 Hz control step, after physics and before the stage detectors read the state.
+        self.grasp_aid.update(env.model, env.data, self.flex(env))
+
     def stage_flags(self, env: SimEnv, reached: Mapping[str, bool]) -> dict[str, bool]:
         flex = self.flex(env)
-        # The env calls stage_flags once per control step, after physics: the only per-step hook the base
-        # offers, so the grasp aid runs here (see /work/briefs/REQUESTS_cloth.md).
-        self.grasp_aid.update(env.model, env.data, flex)
         held = {s: bool(flex.held(env.data, s).size) for s in SIDES}
         return self.detect(flex.positions(env.data), held, reached)
 

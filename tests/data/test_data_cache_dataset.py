@@ -148,3 +148,20 @@ def test_build_datasets_reuses_split(episode_dir):
 def test_empty_directory(tmp_path):
     with pytest.raises(EpisodeFormatError, match=r": /: no episode_\*.hdf5 files"):
         build_datasets(tmp_path, CAMS, (12, 16), chunk_size=2)
+
+
+def test_dataset_without_images_skips_only_the_frames(episode_dir):
+    cache = _build(episode_dir)
+    full, lean = ChunkDataset(cache, [1, 3], 4), ChunkDataset(cache, [1, 3], 4, with_images=False)
+    assert len(lean) == len(full) == 13
+    for i in (0, 7, 12):
+        a, b = full[i], lean[i]
+        assert "images" in a and "images" not in b
+        assert a.keys() - {"images"} == b.keys()
+        for key in b:
+            assert torch.equal(a[key], b[key]), key
+    batch = next(iter(DataLoader(lean, batch_size=5)))
+    assert "images" not in batch and batch["frame"].shape == (5,)
+    bundle = build_datasets(episode_dir, CAMS, (12, 16), 4, val_fraction=0.4, with_images=False)
+    assert "images" not in bundle.train[0] and "images" not in bundle.val[0]
+    assert bundle.cache.images.shape[1:] == (2, 12, 16, 3)  # the frames stay in the cache

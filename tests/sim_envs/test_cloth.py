@@ -143,11 +143,11 @@ def test_grasp_aid_needs_closing_pads_around_the_cloth(env, sim_helpers):
     nearly_closed = FINGER_CLOSED + 0.2 * (FINGER_OPEN - FINGER_CLOSED)
     sim_helpers.place_arm(env, "left", corner + [0.004, 0.004, 0.034], down_quat(0.0), nearly_closed)
     mujoco.mj_forward(env.model, env.data)
-    env.task.stage_flags(env, {})
+    env.task.after_physics(env)
     assert flex.held(env.data, "left").size == 0  # not closing
     dof = env.model.joint(f"{arm_prefix('left')}/left_finger").dofadr[0]
     env.data.qvel[dof] = -0.02  # m/s: the pads are closing
-    env.task.stage_flags(env, {})
+    env.task.after_physics(env)
     held = flex.held(env.data, "left")
     assert 1 <= held.size <= 4 and cloth.grid_corners(TOWEL.count)[0] in held
     assert flex.held(env.data, "right").size == 0
