@@ -37,7 +37,7 @@ from act_iace.config import TaskConfig, TrainConfig
 from act_iace.data.episode import write_episode
 from act_iace.models import ModelConfig, build_model, gaussian_kl
 from act_iace.training.distributed import DistContext
-from act_iace.training.optim import OptimConfig, build_optimizer
+from act_iace.training.optim import OptimConfig
 from act_iace.training.run_config import RunConfig, needs_wrist_cameras
 from act_iace.training.run_dir import RunDir
 from act_iace.training.trainer import Trainer
@@ -140,7 +140,18 @@ class ACTStyleLoop:
         captured = {}
         decoder.layers[0].register_forward_hook(lambda m, i, o: captured.__setitem__("h", o))
         decoder.register_forward_hook(lambda m, i, o: m.norm(captured["h"]))  # ACT's hs[0]
-        self.optimizer = build_optimizer(self.model, OptimConfig(lr=args.lr, lr_backbone=args.lr))
+        # ACT's optimizer: torch's default AdamW (per-tensor loop on CPU), backbone and rest groups
+        groups = [
+            [p for n, p in self.model.named_parameters() if p.requires_grad and ("backbone" in n) == bb]
+            for bb in (False, True)
+        ]
+        defaults = OptimConfig(lr=args.lr, lr_backbone=args.lr)
+        self.optimizer = torch.optim.AdamW(
+            [{"params": groups[0]}, {"params": groups[1], "lr": args.lr}],
+            lr=args.lr,
+            betas=defaults.betas,
+            weight_decay=defaults.weight_decay,
+        )
         self.k = self.cfg.chunk_size
 
     def batches(self):

@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import json
-import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from act_iace.atomic import atomic_write_text
 
 
 @dataclass(frozen=True)
@@ -88,11 +89,7 @@ class NormStats:
 
     def save(self, path: str | Path) -> Path:
         """Write readable JSON atomically (``<path>.tmp`` then ``os.replace``)."""
-        path = Path(path)
-        tmp = path.with_name(path.name + ".tmp")
-        tmp.write_text(self.to_json() + "\n")
-        os.replace(tmp, path)
-        return path
+        return atomic_write_text(path, self.to_json() + "\n")
 
     @classmethod
     def load(cls, path: str | Path) -> NormStats:

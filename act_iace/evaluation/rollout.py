@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from act_iace.atomic import atomic_write_json
 from act_iace.evaluation.latency import summarize_ms
 from act_iace.evaluation.run_spec import RunSpec, load_run_spec
 from act_iace.evaluation.video import tile_frames, write_mp4
@@ -211,12 +212,6 @@ def _append(path: Path, rec: dict[str, Any]) -> None:
         os.fsync(f.fileno())
 
 
-def _atomic_json(path: Path, data: Any) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(data, indent=1) + "\n")
-    os.replace(tmp, path)
-
-
 def evaluate(run_dir: str | Path, settings: EvalSettings, log: Any = print) -> dict[str, Any]:
     """Evaluate one run directory; returns (and writes) the ``eval_results.json`` document."""
     spec = load_run_spec(run_dir)
@@ -252,7 +247,7 @@ def evaluate(run_dir: str | Path, settings: EvalSettings, log: Any = print) -> d
     results = summarize(spec, settings, seeds, done, train_seeds)
     results["wall_s"] = round(wall, 2)
     results["episodes_per_min"] = round(60 * len(jobs) / wall, 3) if jobs and wall > 0 else None
-    _atomic_json(out / "eval_results.json", results)
+    atomic_write_json(out / "eval_results.json", results, indent=1)
     return results
 
 

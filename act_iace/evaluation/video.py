@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+
+from act_iace.atomic import atomic_write
 
 
 def tile_frames(frames: Sequence[np.ndarray], cols: int | None = None) -> np.ndarray:
@@ -40,14 +41,15 @@ def write_mp4(path: str | Path, frames: Sequence[np.ndarray], fps: float) -> Pat
         raise ValueError(f"{path}: no frames to write")
     h, w = frames[0].shape[:2]
     ph, pw = h + h % 2, w + w % 2  # yuv420p needs even sizes
-    tmp = path.with_name(path.stem + ".tmp.mp4")
-    writer = imageio.get_writer(tmp, fps=fps, codec="libx264", macro_block_size=1, pixelformat="yuv420p")
-    try:
-        for f in frames:
-            if (ph, pw) != (h, w):
-                f = np.pad(f, ((0, ph - h), (0, pw - w), (0, 0)))
-            writer.append_data(f)
-    finally:
-        writer.close()
-    os.replace(tmp, path)
-    return path
+
+    def write(tmp: Path) -> None:
+        writer = imageio.get_writer(tmp, fps=fps, codec="libx264", macro_block_size=1, pixelformat="yuv420p")
+        try:
+            for f in frames:
+                if (ph, pw) != (h, w):
+                    f = np.pad(f, ((0, ph - h), (0, pw - w), (0, 0)))
+                writer.append_data(f)
+        finally:
+            writer.close()
+
+    return atomic_write(path, write)

@@ -19,6 +19,7 @@ import torch
 from safetensors.torch import load_file, save_file
 from torch import nn
 
+from act_iace.atomic import atomic_write, atomic_write_text
 from act_iace.data.normalize import NormStats
 from act_iace.models import ModelConfig, build_model, gaussian_kl, masked_l1
 from act_iace.policy.temporal_ensemble import TemporalEnsembler
@@ -50,12 +51,6 @@ class ExecutionConfig:
 
 def _as_tensor(x: Any, device: torch.device) -> torch.Tensor:
     return torch.as_tensor(np.asarray(x) if not isinstance(x, torch.Tensor) else x, device=device)
-
-
-def _atomic_write(path: Path, write) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    write(tmp)
-    os.replace(tmp, path)
 
 
 class Policy(nn.Module):
@@ -175,14 +170,14 @@ class Policy(nn.Module):
         directory = Path(directory)
         directory.mkdir(parents=True, exist_ok=True)
         state = {k: v.detach().contiguous().cpu() for k, v in self.model.state_dict().items()}
-        _atomic_write(directory / WEIGHTS_FILE, lambda p: save_file(state, str(p), metadata={"format": "pt"}))
+        atomic_write(directory / WEIGHTS_FILE, lambda p: save_file(state, str(p), metadata={"format": "pt"}))
         meta = {
             "format_version": FORMAT_VERSION,
             "model": self.model_cfg.to_dict(),
             "norm_stats": self.norm_stats.to_dict(),
             "execution": dataclasses.asdict(self.execution),
         }
-        _atomic_write(directory / CONFIG_FILE, lambda p: p.write_text(json.dumps(meta, indent=2) + "\n"))
+        atomic_write_text(directory / CONFIG_FILE, json.dumps(meta, indent=2) + "\n")
         return directory
 
     @classmethod

@@ -15,7 +15,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Protocol
 
-from act_iace.training.run_dir import atomic_write_json
+from act_iace.atomic import atomic_write_json
 
 
 class CheckpointHook(Protocol):

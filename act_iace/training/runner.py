@@ -10,10 +10,11 @@ from typing import Any
 
 from omegaconf import OmegaConf
 
+from act_iace.atomic import atomic_write_text
 from act_iace.training.distributed import init_distributed, shutdown_distributed
 from act_iace.training.hooks import CheckpointHook
 from act_iace.training.run_config import RunConfig
-from act_iace.training.run_dir import RunDir, atomic_write_text
+from act_iace.training.run_dir import RunDir
 from act_iace.training.trainer import Trainer
 
 
