@@ -13,7 +13,8 @@ decoder layer 0, normed by the decoder's final norm, as ACT's `hs[0]`), the fp32
 end, and the L1 averaged over padded steps too. Ours: `act_iace.training.Trainer.train_step` on the
 in-memory episode cache; "+cache" = frozen backbone + cached features (not the same function: frozen).
 
-Reported per subject: samples/s (end to end: loader + step), loss/L1 over the first and last 3 steps,
+Reported per subject: samples/s (end to end: loader + step; also the median step time, less sensitive to
+load bursts on a shared machine), loss/L1 over the first and last 3 steps,
 FLOPs per step (torch FlopCounterMode, forward + backward), achieved GFLOP/s and its fraction of the fp32
 matmul peak measured in this run. Prints one JSON object; never fails on a time.
 """
@@ -229,13 +230,14 @@ class Subject:
         with FlopCounterMode(display=False) as counter:
             loop.step(next(self.it))
         self.flops = counter.get_total_flops()
-        self.seconds, self.losses, self.l1s = 0.0, [], []
+        self.seconds, self.losses, self.l1s, self.step_s = 0.0, [], [], []
 
     def step(self) -> None:
         torch.set_flush_denormal(self.flush_denormal)  # process-wide flag: set it for this subject
         t0 = time.perf_counter()
         m = self.loop.step(next(self.it))  # end to end: the loader's batch is part of the step
-        self.seconds += time.perf_counter() - t0
+        self.step_s.append(time.perf_counter() - t0)
+        self.seconds += self.step_s[-1]
         self.losses.append(m["train/loss"])
         self.l1s.append(m["train/l1"])
 
@@ -245,6 +247,7 @@ class Subject:
         return {
             "samples_per_s": round(n * batch_size / self.seconds, 3),
             "s_per_step": round(self.seconds / n, 4),
+            "median_s_per_step": round(float(np.median(self.step_s)), 4),  # robust to load bursts
             "gflop_per_step": round(self.flops / 1e9, 2),
             "gflop_per_s": round(gflops, 2),
             "fraction_of_peak": round(gflops / peak, 3),
@@ -327,6 +330,12 @@ def main(argv: list[str]) -> None:
     ref = subjects["baseline_original_act"]["samples_per_s"]
     out["ratio_vs_baseline"] = {
         k: round(v["samples_per_s"] / ref, 2) for k, v in subjects.items() if k != "baseline_original_act"
+    }
+    ref_median = subjects["baseline_original_act"]["median_s_per_step"]
+    out["ratio_vs_baseline_median_step"] = {
+        k: round(ref_median / v["median_s_per_step"], 2)
+        for k, v in subjects.items()
+        if k != "baseline_original_act"
     }
     if "act" in subjects:
         # the work the baseline's function needs (ours, act without cache) per baseline second
