@@ -53,11 +53,9 @@ def build_optimizer(module: nn.Module, cfg: OptimConfig) -> torch.optim.AdamW:
     groups = [{"params": rest, "lr": cfg.lr}]
     if backbone:
         groups.append({"params": backbone, "lr": cfg.lr_backbone})
-    # The fused kernel (CPU and CUDA) does the same update in one pass instead of a dozen small ops per
-    # tensor: ~4x faster on CPU here, results equal to ~1e-8; other devices fall back to the default.
-    devices = {p.device.type for g in groups for p in g["params"]}
-    fused = devices <= {"cpu", "cuda"} or None
-    return torch.optim.AdamW(groups, lr=cfg.lr, betas=cfg.betas, weight_decay=cfg.weight_decay, fused=fused)
+    # Not fused=True: ~4x faster on CPU here, but a run resumed from a checkpoint then drifts from an
+    # uninterrupted one (tests/training/test_slow.py), and bit-exact resume matters more.
+    return torch.optim.AdamW(groups, lr=cfg.lr, betas=cfg.betas, weight_decay=cfg.weight_decay)
 
 
 class WarmupCosine:
