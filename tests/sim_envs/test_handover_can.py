@@ -1,11 +1,10 @@
-import mujoco
 import numpy as np
 import pytest
+from constructed_state import flags, place_arm, set_joint
 
 import sim_envs
 from sim_envs.demo import Plan, down_quat, jitter_plan, plan_to_actions, run_demo
-from sim_envs.ik import ArmIK
-from sim_envs.scene import START_ARM_QPOS, arm_prefix, gripper_to_finger
+from sim_envs.scene import gripper_to_finger
 from sim_envs.tasks.handover_can import CAN_HALF_HEIGHT, SIDE_GRASP, TOP_GRASP_DZ
 
 SIDE_QUAT = np.array([1.0, 0.0, 0.0, 0.0])
@@ -17,27 +16,6 @@ def env():
     e = sim_envs.make_env("handover_can", render=False)
     yield e
     e.close()
-
-
-def _set_joint(env, name, value):
-    adr = int(env.model.joint(name).qposadr[0])
-    env.data.qpos[adr : adr + len(value)] = value
-
-
-def _place_arm(env, side, pos, quat, finger):
-    """Put one arm's grasp site at (pos, quat) by IK and its fingers at slide position `finger`."""
-    q, err = ArmIK(env.model, side).solve(np.array(START_ARM_QPOS), pos, quat, iters=200)
-    assert err < 1e-3
-    p = arm_prefix(side)
-    for name, v in zip(("waist", "shoulder", "elbow", "forearm_roll", "wrist_angle", "wrist_rotate"), q):
-        _set_joint(env, f"{p}/{name}", [v])
-    _set_joint(env, f"{p}/left_finger", [finger])
-    _set_joint(env, f"{p}/right_finger", [-finger])
-
-
-def _flags(env, reached):
-    mujoco.mj_forward(env.model, env.data)
-    return env.task.stage_flags(env, reached)
 
 
 def test_same_seed_same_initial_state(env):
@@ -65,34 +43,34 @@ def test_objects_rest_where_sampled(env):
 def test_stage_flags_on_constructed_states(env):
     none = {"grasp": False, "handover": False, "place": False}
     env.reset(0)
-    assert _flags(env, none) == none  # can standing at its start
+    assert flags(env, none) == none  # can standing at its start
 
     # right fingers around the top of the can, can 10 cm in the air
     can = np.array([0.05, 0.5, 0.16])
-    _set_joint(env, "can_joint", [*can, 1, 0, 0, 0])
-    _place_arm(env, "right", can + [0, 0, TOP_GRASP_DZ], down_quat(0.0), FINGER_ON_CAN)
-    assert _flags(env, none) == {"grasp": True, "handover": False, "place": False}
+    set_joint(env, "can_joint", [*can, 1, 0, 0, 0])
+    place_arm(env, "right", can + [0, 0, TOP_GRASP_DZ], down_quat(0.0), FINGER_ON_CAN)
+    assert flags(env, none) == {"grasp": True, "handover": False, "place": False}
 
     # left fingers around the lower part as well: not a handover while the right still touches it
-    _place_arm(env, "left", can + SIDE_GRASP, SIDE_QUAT, FINGER_ON_CAN)
-    assert not _flags(env, {**none, "grasp": True})["handover"]
+    place_arm(env, "left", can + SIDE_GRASP, SIDE_QUAT, FINGER_ON_CAN)
+    assert not flags(env, {**none, "grasp": True})["handover"]
     # right opened and moved away: handover, but only after a grasp
-    _place_arm(env, "right", can + [0.12, 0, 0.1], down_quat(0.0), float(gripper_to_finger(1.0)))
-    assert _flags(env, {**none, "grasp": True})["handover"]
-    assert not _flags(env, none)["handover"]
+    place_arm(env, "right", can + [0.12, 0, 0.1], down_quat(0.0), float(gripper_to_finger(1.0)))
+    assert flags(env, {**none, "grasp": True})["handover"]
+    assert not flags(env, none)["handover"]
 
     # can released upright on the target disc: place (after handover only)
     env.reset(0)
     tx, ty = env.initial_state["can_target_x"][0], env.initial_state["can_target_y"][0]
-    _set_joint(env, "can_joint", [tx + 0.01, ty, CAN_HALF_HEIGHT - 0.0005, 1, 0, 0, 0])
+    set_joint(env, "can_joint", [tx + 0.01, ty, CAN_HALF_HEIGHT - 0.0005, 1, 0, 0, 0])
     after = {"grasp": True, "handover": True, "place": False}
-    assert _flags(env, after)["place"]
-    assert not _flags(env, none)["place"]
-    _set_joint(env, "can_joint", [tx + 0.08, ty, CAN_HALF_HEIGHT - 0.0005, 1, 0, 0, 0])  # off target
-    assert not _flags(env, after)["place"]
+    assert flags(env, after)["place"]
+    assert not flags(env, none)["place"]
+    set_joint(env, "can_joint", [tx + 0.08, ty, CAN_HALF_HEIGHT - 0.0005, 1, 0, 0, 0])  # off target
+    assert not flags(env, after)["place"]
     lying = [np.cos(np.pi / 4), np.sin(np.pi / 4), 0, 0]  # fallen over on the target
-    _set_joint(env, "can_joint", [tx, ty, 0.024, *lying])
-    assert not _flags(env, after)["place"]
+    set_joint(env, "can_joint", [tx, ty, 0.024, *lying])
+    assert not flags(env, after)["place"]
 
 
 def _run_without(env, seed, side):

@@ -1,11 +1,9 @@
-import mujoco
 import numpy as np
 import pytest
+from constructed_state import flags, place_arm, set_joint
 
 import sim_envs
 from sim_envs.demo import Plan, down_quat, plan_to_actions, run_demo
-from sim_envs.ik import ArmIK
-from sim_envs.scene import ARM_JOINTS, START_ARM_QPOS, arm_prefix
 from sim_envs.tasks.hit_hammer import HAMMER_GRASP_X
 
 FINGER_ON_HANDLE = 0.0330  # finger slide position that presses the pads 0.5 mm into the 2.2 cm handle
@@ -16,25 +14,6 @@ def env():
     e = sim_envs.make_env("hit_hammer", render=False)
     yield e
     e.close()
-
-
-def _set_joint(env, name, value):
-    adr = int(env.model.joint(name).qposadr[0])
-    env.data.qpos[adr : adr + len(value)] = value
-
-
-def _place_arm(env, side, pos, quat, finger):
-    q, err = ArmIK(env.model, side).solve(np.array(START_ARM_QPOS), pos, quat, iters=200)
-    assert err < 1e-3
-    for name, v in zip(ARM_JOINTS, q):
-        _set_joint(env, f"{arm_prefix(side)}/{name}", [v])
-    _set_joint(env, f"{arm_prefix(side)}/left_finger", [finger])
-    _set_joint(env, f"{arm_prefix(side)}/right_finger", [-finger])
-
-
-def _flags(env, reached):
-    mujoco.mj_forward(env.model, env.data)
-    return env.task.stage_flags(env, reached)
 
 
 def test_same_seed_same_initial_state(env):
@@ -61,19 +40,19 @@ def test_objects_rest_where_sampled(env):
 def test_stage_flags_on_constructed_states(env):
     none = {"grasp": False, "hit": False}
     env.reset(0)
-    assert _flags(env, none) == none
+    assert flags(env, none) == none
     hammer = np.array([0.12, 0.5, 0.12])
-    _set_joint(env, "hammer_joint", [*hammer, 1, 0, 0, 0])
+    set_joint(env, "hammer_joint", [*hammer, 1, 0, 0, 0])
     grip = hammer + np.array([HAMMER_GRASP_X, 0.0, 0.01])
-    _place_arm(env, "right", grip, down_quat(np.pi), FINGER_ON_HANDLE)
-    assert _flags(env, none) == {"grasp": True, "hit": False}
-    _place_arm(env, "right", grip + [0, 0, 0.1], down_quat(np.pi), 0.05)  # hammer in the air, not held
-    assert not _flags(env, none)["grasp"]
-    _set_joint(env, "nail_depth", [-0.02])  # nail driven 2 cm
-    assert _flags(env, {"grasp": True, "hit": False})["hit"]
-    assert not _flags(env, none)["hit"]  # a driven nail counts only after the hammer was grasped
-    _set_joint(env, "nail_depth", [-0.01])
-    assert not _flags(env, {"grasp": True, "hit": False})["hit"]
+    place_arm(env, "right", grip, down_quat(np.pi), FINGER_ON_HANDLE)
+    assert flags(env, none) == {"grasp": True, "hit": False}
+    place_arm(env, "right", grip + [0, 0, 0.1], down_quat(np.pi), 0.05)  # hammer in the air, not held
+    assert not flags(env, none)["grasp"]
+    set_joint(env, "nail_depth", [-0.02])  # nail driven 2 cm
+    assert flags(env, {"grasp": True, "hit": False})["hit"]
+    assert not flags(env, none)["hit"]  # a driven nail counts only after the hammer was grasped
+    set_joint(env, "nail_depth", [-0.01])
+    assert not flags(env, {"grasp": True, "hit": False})["hit"]
 
 
 def _run_without(env, seed, side):

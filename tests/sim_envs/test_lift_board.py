@@ -1,11 +1,11 @@
 import mujoco
 import numpy as np
 import pytest
+from constructed_state import flags, place_arm, set_joint
 
 import sim_envs
 from sim_envs.demo import Plan, down_quat, plan_to_actions, run_demo
-from sim_envs.ik import ArmIK
-from sim_envs.scene import ARM_JOINTS, START_ARM_QPOS, arm_prefix, finger_geoms
+from sim_envs.scene import finger_geoms
 from sim_envs.tasks.lift_board import BOARD_GEOMS, BOARD_REST_Z, GRASP_OFFSET, LIFT_M, board_ends
 
 FINGER_ON_BOARD = 0.0520  # finger slide position that presses the pads 0.5 mm into the 6 cm board
@@ -18,33 +18,14 @@ def env():
     e.close()
 
 
-def _set_joint(env, name, value):
-    adr = int(env.model.joint(name).qposadr[0])
-    env.data.qpos[adr : adr + len(value)] = value
-
-
-def _place_arm(env, side, pos, quat, finger):
-    q, err = ArmIK(env.model, side).solve(np.array(START_ARM_QPOS), pos, quat, iters=200)
-    assert err < 1e-3
-    for name, v in zip(ARM_JOINTS, q):
-        _set_joint(env, f"{arm_prefix(side)}/{name}", [v])
-    _set_joint(env, f"{arm_prefix(side)}/left_finger", [finger])
-    _set_joint(env, f"{arm_prefix(side)}/right_finger", [-finger])
-
-
-def _flags(env, reached):
-    mujoco.mj_forward(env.model, env.data)
-    return env.task.stage_flags(env, reached)
-
-
 def _board_with_grips(env, centre, pitch=0.0):
     """Board at `centre`, pitched about world y by `pitch`, with both arms' fingers around its ends."""
     quat = [np.cos(pitch / 2), 0.0, np.sin(pitch / 2), 0.0]
-    _set_joint(env, "board_joint", [*centre, *quat])
+    set_joint(env, "board_joint", [*centre, *quat])
     mujoco.mj_forward(env.model, env.data)
     axis = env.body_xmat("board")[:, 0]
-    _place_arm(env, "left", centre - GRASP_OFFSET * axis, down_quat(0.0), FINGER_ON_BOARD)
-    _place_arm(env, "right", centre + GRASP_OFFSET * axis, down_quat(np.pi), FINGER_ON_BOARD)
+    place_arm(env, "left", centre - GRASP_OFFSET * axis, down_quat(0.0), FINGER_ON_BOARD)
+    place_arm(env, "right", centre + GRASP_OFFSET * axis, down_quat(np.pi), FINGER_ON_BOARD)
 
 
 def test_same_seed_same_initial_state(env):
@@ -70,25 +51,25 @@ def test_objects_rest_where_sampled(env):
 def test_stage_flags_on_constructed_states(env):
     none = {"grasp": False, "lift": False}
     env.reset(0)
-    assert _flags(env, none) == none  # board resting on its blocks
+    assert flags(env, none) == none  # board resting on its blocks
     _board_with_grips(env, np.array([0.0, 0.5, BOARD_REST_Z + 0.08]))
-    assert _flags(env, none) == {"grasp": True, "lift": False}  # lift needs a grasp before it
-    assert _flags(env, {"grasp": True, "lift": False}) == {"grasp": True, "lift": True}
+    assert flags(env, none) == {"grasp": True, "lift": False}  # lift needs a grasp before it
+    assert flags(env, {"grasp": True, "lift": False}) == {"grasp": True, "lift": True}
     _board_with_grips(env, np.array([0.0, 0.5, BOARD_REST_Z + 0.08]), pitch=0.3)  # 17 deg: not level
-    assert not _flags(env, {"grasp": True, "lift": False})["lift"]
+    assert not flags(env, {"grasp": True, "lift": False})["lift"]
     env.reset(0)
-    _place_arm(env, "left", np.array([-0.2, 0.5, 0.3]), down_quat(0.0), 0.05)
-    assert not _flags(env, none)["grasp"]
+    place_arm(env, "left", np.array([-0.2, 0.5, 0.3]), down_quat(0.0), 0.05)
+    assert not flags(env, none)["grasp"]
 
 
 def test_only_the_end_tabs_fit_in_the_open_gripper(env):
     """Fully open fingers straddle an end tab but cut into the 10 cm middle: no arm can hold the middle."""
     env.reset(0)
-    _set_joint(env, "board_joint", [0.0, 0.5, BOARD_REST_Z, 1, 0, 0, 0])
-    _place_arm(env, "left", np.array([-GRASP_OFFSET, 0.5, BOARD_REST_Z]), down_quat(0.0), 0.058)
+    set_joint(env, "board_joint", [0.0, 0.5, BOARD_REST_Z, 1, 0, 0, 0])
+    place_arm(env, "left", np.array([-GRASP_OFFSET, 0.5, BOARD_REST_Z]), down_quat(0.0), 0.058)
     mujoco.mj_forward(env.model, env.data)
     assert not env.touching(finger_geoms("left"), BOARD_GEOMS)
-    _place_arm(env, "left", np.array([-0.08, 0.5, BOARD_REST_Z]), down_quat(0.0), 0.058)
+    place_arm(env, "left", np.array([-0.08, 0.5, BOARD_REST_Z]), down_quat(0.0), 0.058)
     mujoco.mj_forward(env.model, env.data)
     assert env.touching(finger_geoms("left"), "board")
 

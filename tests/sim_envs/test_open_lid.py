@@ -1,11 +1,10 @@
 import mujoco
 import numpy as np
 import pytest
+from constructed_state import flags, place_arm, set_joint
 
 import sim_envs
 from sim_envs.demo import Plan, down_quat, plan_to_actions, run_demo
-from sim_envs.ik import ArmIK
-from sim_envs.scene import ARM_JOINTS, START_ARM_QPOS, arm_prefix
 from sim_envs.tasks.open_lid import GRASP_DZ, HANDLE_OFFSET, LID_REST_Z
 
 FINGER_ON_HANDLE = 0.0300  # finger slide position that presses the pads 0.5 mm into the 1.6 cm handle
@@ -18,31 +17,12 @@ def env():
     e.close()
 
 
-def _set_joint(env, name, value):
-    adr = int(env.model.joint(name).qposadr[0])
-    env.data.qpos[adr : adr + len(value)] = value
-
-
-def _place_arm(env, side, pos, quat, finger):
-    q, err = ArmIK(env.model, side).solve(np.array(START_ARM_QPOS), pos, quat, iters=200)
-    assert err < 1e-3
-    for name, v in zip(ARM_JOINTS, q):
-        _set_joint(env, f"{arm_prefix(side)}/{name}", [v])
-    _set_joint(env, f"{arm_prefix(side)}/left_finger", [finger])
-    _set_joint(env, f"{arm_prefix(side)}/right_finger", [-finger])
-
-
-def _flags(env, reached):
-    mujoco.mj_forward(env.model, env.data)
-    return env.task.stage_flags(env, reached)
-
-
 def _lid_with_grips(env, centre, pitch=0.0):
-    _set_joint(env, "lid_joint", [*centre, np.cos(pitch / 2), 0.0, np.sin(pitch / 2), 0.0])
+    set_joint(env, "lid_joint", [*centre, np.cos(pitch / 2), 0.0, np.sin(pitch / 2), 0.0])
     mujoco.mj_forward(env.model, env.data)
     for side, hinge in (("left", "lid_handle_left"), ("right", "lid_handle_right")):
         p = env.body_pos(hinge) + env.body_xmat(hinge) @ np.array([0.0, 0.0, GRASP_DZ - 0.005])
-        _place_arm(env, side, p, down_quat(0.0 if side == "left" else np.pi), FINGER_ON_HANDLE)
+        place_arm(env, side, p, down_quat(0.0 if side == "left" else np.pi), FINGER_ON_HANDLE)
 
 
 def test_same_seed_same_initial_state(env):
@@ -71,14 +51,14 @@ def test_stage_flags_on_constructed_states(env):
     none = {"grasp": False, "lift": False}
     after = {"grasp": True, "lift": False}
     env.reset(0)
-    assert _flags(env, none) == none and _flags(env, after) == none  # lid resting on the pot
+    assert flags(env, none) == none and flags(env, after) == none  # lid resting on the pot
     centre = env.initial_state["lid_joint"][:3].copy()
-    _set_joint(env, "pot_joint", [0.0, 0.52, 0.0, 1, 0, 0, 0])
+    set_joint(env, "pot_joint", [0.0, 0.52, 0.0, 1, 0, 0, 0])
     _lid_with_grips(env, np.array([0.0, 0.52, LID_REST_Z + 0.08]))
-    assert _flags(env, none) == {"grasp": True, "lift": False}
-    assert _flags(env, after) == {"grasp": True, "lift": True}
+    assert flags(env, none) == {"grasp": True, "lift": False}
+    assert flags(env, after) == {"grasp": True, "lift": True}
     _lid_with_grips(env, np.array([0.0, 0.52, LID_REST_Z + 0.08]), pitch=0.4)  # 23 deg: not level
-    assert not _flags(env, after)["lift"]
+    assert not flags(env, after)["lift"]
     assert HANDLE_OFFSET > 0 and centre[2] == LID_REST_Z
 
 

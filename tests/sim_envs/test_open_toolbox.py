@@ -1,11 +1,10 @@
 import mujoco
 import numpy as np
 import pytest
+from constructed_state import flags, place_arm, set_joint
 
 import sim_envs
 from sim_envs.demo import Plan, down_quat, plan_to_actions, run_demo
-from sim_envs.ik import ArmIK
-from sim_envs.scene import ARM_JOINTS, START_ARM_QPOS, arm_prefix
 from sim_envs.tasks.open_toolbox import GRASP_DZ, lid_angle
 
 FINGER_ON_BOLT = 0.0320  # finger slide position that presses the pads 0.5 mm into the 2 cm bolt
@@ -16,25 +15,6 @@ def env():
     e = sim_envs.make_env("open_toolbox", render=False)
     yield e
     e.close()
-
-
-def _set_joint(env, name, value):
-    adr = int(env.model.joint(name).qposadr[0])
-    env.data.qpos[adr : adr + len(value)] = value
-
-
-def _place_arm(env, side, pos, quat, finger):
-    q, err = ArmIK(env.model, side).solve(np.array(START_ARM_QPOS), pos, quat, iters=200)
-    assert err < 1e-3
-    for name, v in zip(ARM_JOINTS, q):
-        _set_joint(env, f"{arm_prefix(side)}/{name}", [v])
-    _set_joint(env, f"{arm_prefix(side)}/left_finger", [finger])
-    _set_joint(env, f"{arm_prefix(side)}/right_finger", [-finger])
-
-
-def _flags(env, reached):
-    mujoco.mj_forward(env.model, env.data)
-    return env.task.stage_flags(env, reached)
 
 
 def test_same_seed_same_initial_state(env):
@@ -61,17 +41,17 @@ def test_stage_flags_on_constructed_states(env):
     none = {"grasp": False, "open": False}
     after = {"grasp": True, "open": False}
     env.reset(0)
-    _set_joint(env, "toolbox_joint", [0.0, 0.53, 0.0, 1, 0, 0, 0])
-    assert _flags(env, none) == none
+    set_joint(env, "toolbox_joint", [0.0, 0.53, 0.0, 1, 0, 0, 0])
+    assert flags(env, none) == none
     for side in ("left", "right"):
         mujoco.mj_forward(env.model, env.data)
         bolt = env.body_pos(f"latch_{side}") + [0, 0, GRASP_DZ]
-        _place_arm(env, side, bolt, down_quat(0.0 if side == "left" else np.pi), FINGER_ON_BOLT)
-    assert _flags(env, none) == {"grasp": True, "open": False}
-    _set_joint(env, "lid_hinge", [0.8])
-    assert _flags(env, after)["open"] and not _flags(env, none)["open"]
-    _set_joint(env, "lid_hinge", [0.3])
-    assert not _flags(env, after)["open"]
+        place_arm(env, side, bolt, down_quat(0.0 if side == "left" else np.pi), FINGER_ON_BOLT)
+    assert flags(env, none) == {"grasp": True, "open": False}
+    set_joint(env, "lid_hinge", [0.8])
+    assert flags(env, after)["open"] and not flags(env, none)["open"]
+    set_joint(env, "lid_hinge", [0.3])
+    assert not flags(env, after)["open"]
 
 
 @pytest.mark.parametrize("frozen", ["left", "right"])
