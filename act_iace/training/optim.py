@@ -53,9 +53,25 @@ def build_optimizer(module: nn.Module, cfg: OptimConfig) -> torch.optim.AdamW:
     groups = [{"params": rest, "lr": cfg.lr}]
     if backbone:
         groups.append({"params": backbone, "lr": cfg.lr_backbone})
-    # Not fused=True: ~4x faster on CPU here, but a run resumed from a checkpoint then drifts from an
-    # uninterrupted one (tests/training/test_slow.py), and bit-exact resume matters more.
-    return torch.optim.AdamW(groups, lr=cfg.lr, betas=cfg.betas, weight_decay=cfg.weight_decay)
+    # The fused kernel (CPU and CUDA) does the same update in one pass instead of a dozen small ops per
+    # tensor: ~4x faster on CPU here, parameters equal to ~1e-8. It needs each state tensor laid out like
+    # its parameter, which `load_optimizer_state` restores after a resume (channels-last conv weights).
+    devices = {p.device.type for g in groups for p in g["params"]}
+    fused = True if devices <= {"cpu", "cuda"} else None
+    return torch.optim.AdamW(groups, lr=cfg.lr, betas=cfg.betas, weight_decay=cfg.weight_decay, fused=fused)
+
+
+def load_optimizer_state(optimizer: torch.optim.Optimizer, state: dict) -> None:
+    """`optimizer.load_state_dict(state)`, then give every per-parameter tensor its parameter's strides.
+
+    Checkpoints store tensors contiguous; a channels-last parameter would otherwise get a contiguous
+    `exp_avg`, which a fused kernel walks in the parameter's memory order: silently wrong moments.
+    """
+    optimizer.load_state_dict(state)
+    for param, slots in optimizer.state.items():
+        for key, value in slots.items():
+            if torch.is_tensor(value) and value.shape == param.shape and value.stride() != param.stride():
+                slots[key] = torch.empty_like(param, dtype=value.dtype).copy_(value)
 
 
 class WarmupCosine:

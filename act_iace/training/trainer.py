@@ -32,7 +32,7 @@ from act_iace.training.distributed import DistContext, all_reduce_mean, broadcas
 from act_iace.training.feature_cache import FeatureCache
 from act_iace.training.hooks import CheckpointHook
 from act_iace.training.logger import MetricsLogger
-from act_iace.training.optim import build_optimizer, build_scheduler
+from act_iace.training.optim import build_optimizer, build_scheduler, load_optimizer_state
 from act_iace.training.run_config import RunConfig
 from act_iace.training.run_dir import RunDir
 from act_iace.training.sampler import ResumableSampler
@@ -176,7 +176,7 @@ class Trainer:
 
     def _load_train_state(self, checkpoint: Path) -> None:
         state = read_train_state(checkpoint)
-        self.optimizer.load_state_dict(state["optimizer"])
+        load_optimizer_state(self.optimizer, state["optimizer"])
         self.scheduler.load_state_dict(state["scheduler"])
         self.progress = Progress(**state["progress"])
         rngs = state["rng"]
