@@ -77,6 +77,36 @@ def down_quat(yaw: float = 0.0, pitch: float = 0.0) -> np.ndarray:
     return quat_from_axes(along, closing)
 
 
+def yaw_of(free_qpos) -> float:
+    """Yaw (rad, about world z) of a free joint's 7-d qpos [x, y, z, w, qx, qy, qz] turned about z only."""
+    q = np.asarray(free_qpos, float)
+    return float(2.0 * np.arctan2(q[6], q[3]))
+
+
+def two_hand_grasp_plan(
+    centre: np.ndarray, yaw: float, offset: float, grasp_dz: float, lift: float, lift_jitter: float
+) -> Plan:
+    """Both arms grasp top-down at `centre -/+ offset` along the object's yaw axis and lift together by
+    `lift` metres: approach, straight descent, close, hold, lift, hold (the sync tasks' shared move)."""
+    axis = np.array([np.cos(yaw), np.sin(yaw), 0.0])
+    up = np.array([0.0, 0.0, 1.0])
+    plan = Plan()
+    for side, sign, quat in (("left", -1.0, down_quat(yaw)), ("right", 1.0, down_quat(yaw + np.pi))):
+        g = centre + sign * offset * axis + up * grasp_dz
+        plan.arm(side).extend(
+            [
+                Waypoint(0.9, g + up * 0.12, quat, 1.0),
+                Waypoint(1.3, g + up * 0.04, quat, 1.0, jitter=0.0),  # straight down from here
+                Waypoint(1.6, g, quat, 1.0, jitter=0.0),
+                Waypoint(1.9, g, quat, 0.0, jitter=0.0),
+                Waypoint(2.2, g, quat, 0.0, jitter=0.0),
+                Waypoint(3.4, g + up * lift, quat, 0.0, jitter=lift_jitter),
+                Waypoint(5.0, g + up * lift, quat, 0.0, jitter=0.0),
+            ]
+        )
+    return plan
+
+
 def _slerp(q0: np.ndarray, q1: np.ndarray, s: float) -> np.ndarray:
     if np.dot(q0, q1) < 0:
         q1 = -q1

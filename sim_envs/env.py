@@ -31,6 +31,7 @@ from sim_envs.scene import (
     START_GRIPPER,
     arm_prefix,
     build_spec,
+    finger_geoms,
     finger_to_gripper,
     finger_vel_to_gripper,
     gripper_to_finger,
@@ -153,6 +154,11 @@ class SimEnv:
             if (x in ia and y in ib) or (x in ib and y in ia):
                 return True
         return False
+
+    def grips(self, side: str, geoms: str | int | Iterable[str | int]) -> bool:
+        """True when both finger pads of `side`'s gripper touch `geoms` (a two-sided hold)."""
+        a, b = finger_geoms(side)
+        return self.touching(a, geoms) and self.touching(b, geoms)
 
     def body_pos(self, name: str) -> np.ndarray:
         return self.data.body(name).xpos.copy()

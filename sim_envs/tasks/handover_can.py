@@ -38,11 +38,6 @@ TOP_GRASP_DZ = 0.035  # right grasp site above the can centre (fingers around th
 SIDE_GRASP = np.array([-0.015, 0.0, -0.03])  # left grasp site relative to the can centre (lower part)
 
 
-def _held(env: SimEnv, side: str) -> bool:
-    a, b = finger_geoms(side)
-    return env.touching(a, CAN_GEOM) and env.touching(b, CAN_GEOM)
-
-
 def _touches_fingers(env: SimEnv, side: str) -> bool:
     return any(env.touching(g, CAN_GEOM) for g in finger_geoms(side))
 
@@ -70,8 +65,8 @@ class HandoverCan(Task):
         pos = env.body_pos("can")
         upright = float(np.asarray(env.body_xmat("can")).reshape(3, 3)[2, 2]) > UPRIGHT_COS
         in_air = pos[2] - CAN_HALF_HEIGHT > LIFT_M and not env.touching(CAN_GEOM, TABLE_GEOM)
-        grasp = _held(env, "right") and in_air
-        handover = bool(reached.get("grasp")) and _held(env, "left") and in_air
+        grasp = env.grips("right", CAN_GEOM) and in_air
+        handover = bool(reached.get("grasp")) and env.grips("left", CAN_GEOM) and in_air
         handover = handover and not _touches_fingers(env, "right")
         off = np.linalg.norm(pos[:2] - env.body_pos("can_target")[:2])
         free = not (_touches_fingers(env, "left") or _touches_fingers(env, "right"))

@@ -17,8 +17,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from sim_envs.demo import Plan, Waypoint, down_quat
-from sim_envs.scene import finger_geoms
+from sim_envs.demo import Plan, Waypoint, down_quat, yaw_of
 from sim_envs.task import Task
 
 if TYPE_CHECKING:
@@ -37,10 +36,6 @@ BLOCK_RANGE = ((-0.22, -0.15), (0.44, 0.58), (-0.3, 0.3))
 STRIKE_XY = np.array([-0.02, 0.5])  # where the left arm puts the nail
 LIFT_M = 0.03
 DRIVEN_M = 0.015
-
-
-def _yaw_of(q: np.ndarray) -> float:
-    return float(2.0 * np.arctan2(q[6], q[3]))
 
 
 def _along(yaw: float) -> np.ndarray:
@@ -65,8 +60,7 @@ class HitHammer(Task):
         return out
 
     def stage_flags(self, env: SimEnv, reached: Mapping[str, bool]) -> dict[str, bool]:
-        a, b = finger_geoms("right")
-        held = env.touching(a, "hammer_handle") and env.touching(b, "hammer_handle")
+        held = env.grips("right", "hammer_handle")
         lifted = env.body_pos("hammer")[2] > HAMMER_REST_Z + LIFT_M
         depth = -float(env.data.qpos[env.model.joint("nail_depth").qposadr[0]])
         hit = bool(reached.get("grasp")) and depth >= DRIVEN_M
@@ -78,7 +72,7 @@ class HitHammer(Task):
         up = np.array([0.0, 0.0, 1.0])
         # left: pick the block beside its nail, put it down with the nail on the strike point, let go
         b = np.asarray(state["nail_block_joint"], float)
-        b_yaw = _yaw_of(b)
+        b_yaw = yaw_of(b)
         pick_l = b[:3] + BLOCK_GRASP_X * _along(b_yaw) + up * 0.01
         put_l = (
             np.array([*STRIKE_XY, BLOCK_HALF_Z + 0.01]) + (BLOCK_GRASP_X - NAIL_X) * _along(0.0) + up * 0.003
@@ -98,7 +92,7 @@ class HitHammer(Task):
         ]
         # right: pick the hammer by the handle, carry it over the strike point, strike, lift
         h = np.asarray(state["hammer_joint"], float)
-        h_yaw = _yaw_of(h)
+        h_yaw = yaw_of(h)
         grip_r = h[:3] + HAMMER_GRASP_X * _along(h_yaw) + up * 0.01
         qr_pick, qr_strike = down_quat(h_yaw + np.pi), down_quat(np.pi)
         # grasp site over the nail such that the head bottom is at the nail top, handle along world x

@@ -18,8 +18,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from sim_envs.demo import Plan, Waypoint, down_quat
-from sim_envs.scene import finger_geoms
+from sim_envs.demo import Plan, two_hand_grasp_plan, yaw_of
 from sim_envs.task import Task
 
 if TYPE_CHECKING:
@@ -41,11 +40,6 @@ def board_ends(centre: np.ndarray, xmat: np.ndarray) -> tuple[np.ndarray, np.nda
     """World positions (3,) of the board's left (-x) and right (+x) end centres."""
     axis = np.asarray(xmat, float).reshape(3, 3)[:, 0] * BOARD_HALF[0]
     return centre - axis, centre + axis
-
-
-def _held(env: SimEnv, side: str) -> bool:
-    a, b = finger_geoms(side)
-    return env.touching(a, BOARD_GEOMS) and env.touching(b, BOARD_GEOMS)
 
 
 def _yaw_quat(yaw: float) -> list[float]:
@@ -74,7 +68,7 @@ class LiftBoard(Task):
         return state
 
     def stage_flags(self, env: SimEnv, reached: Mapping[str, bool]) -> dict[str, bool]:
-        grasp = _held(env, "left") and _held(env, "right")
+        grasp = env.grips("left", BOARD_GEOMS) and env.grips("right", BOARD_GEOMS)
         xmat = np.asarray(env.body_xmat("board")).reshape(3, 3)
         ends = board_ends(env.body_pos("board"), xmat)
         high = min(e[2] for e in ends) > BOARD_REST_Z + LIFT_M
@@ -85,22 +79,5 @@ class LiftBoard(Task):
         self, env: SimEnv, state: dict[str, np.ndarray], rng: np.random.Generator, noise: float
     ) -> Plan:
         centre = np.asarray(state["board_joint"][:3], float)
-        w, z = state["board_joint"][3], state["board_joint"][6]
-        yaw = 2.0 * np.arctan2(z, w)
-        axis = np.array([np.cos(yaw), np.sin(yaw), 0.0])
-        up = np.array([0.0, 0.0, 1.0])
-        plan = Plan()
-        for side, sign, quat in (("left", -1.0, down_quat(yaw)), ("right", 1.0, down_quat(yaw + np.pi))):
-            g = centre + sign * GRASP_OFFSET * axis + up * 0.002
-            plan.arm(side).extend(
-                [
-                    Waypoint(0.9, g + up * 0.12, quat, 1.0),
-                    Waypoint(1.3, g + up * 0.04, quat, 1.0, jitter=0.0),  # straight down from here
-                    Waypoint(1.6, g, quat, 1.0, jitter=0.0),
-                    Waypoint(1.9, g, quat, 0.0, jitter=0.0),
-                    Waypoint(2.2, g, quat, 0.0, jitter=0.0),
-                    Waypoint(3.4, g + up * 0.15, quat, 0.0, jitter=0.5),
-                    Waypoint(5.0, g + up * 0.15, quat, 0.0, jitter=0.0),
-                ]
-            )
-        return plan
+        yaw = yaw_of(state["board_joint"])
+        return two_hand_grasp_plan(centre, yaw, GRASP_OFFSET, grasp_dz=0.002, lift=0.15, lift_jitter=0.5)

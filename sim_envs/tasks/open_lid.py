@@ -17,8 +17,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from sim_envs.demo import Plan, Waypoint, down_quat
-from sim_envs.scene import finger_geoms
+from sim_envs.demo import Plan, two_hand_grasp_plan, yaw_of
 from sim_envs.task import Task
 
 if TYPE_CHECKING:
@@ -33,12 +32,6 @@ CENTRE_RANGE = ((-0.04, 0.04), (0.46, 0.58))
 YAW_RANGE = (-0.2, 0.2)
 LIFT_M = 0.04
 LEVEL_COS = float(np.cos(np.radians(15.0)))
-
-
-def _held(env: SimEnv, side: str) -> bool:
-    a, b = finger_geoms(side)
-    handle = f"lid_handle_{side}"
-    return env.touching(a, handle) and env.touching(b, handle)
 
 
 class OpenLid(Task):
@@ -60,7 +53,7 @@ class OpenLid(Task):
         }
 
     def stage_flags(self, env: SimEnv, reached: Mapping[str, bool]) -> dict[str, bool]:
-        grasp = _held(env, "left") and _held(env, "right")
+        grasp = env.grips("left", "lid_handle_left") and env.grips("right", "lid_handle_right")
         pos = env.body_pos("lid")
         level = env.body_xmat("lid")[2, 2] > LEVEL_COS
         clear = pos[2] > LID_REST_Z + LIFT_M and not env.touching("lid", POT_GEOMS)
@@ -70,22 +63,5 @@ class OpenLid(Task):
         self, env: SimEnv, state: dict[str, np.ndarray], rng: np.random.Generator, noise: float
     ) -> Plan:
         centre = np.asarray(state["lid_joint"][:3], float)
-        w, z = state["lid_joint"][3], state["lid_joint"][6]
-        yaw = 2.0 * np.arctan2(z, w)
-        axis = np.array([np.cos(yaw), np.sin(yaw), 0.0])
-        up = np.array([0.0, 0.0, 1.0])
-        plan = Plan()
-        for side, sign, quat in (("left", -1.0, down_quat(yaw)), ("right", 1.0, down_quat(yaw + np.pi))):
-            g = centre + sign * HANDLE_OFFSET * axis + up * GRASP_DZ
-            plan.arm(side).extend(
-                [
-                    Waypoint(0.9, g + up * 0.12, quat, 1.0),
-                    Waypoint(1.3, g + up * 0.04, quat, 1.0, jitter=0.0),  # straight down from here
-                    Waypoint(1.6, g, quat, 1.0, jitter=0.0),
-                    Waypoint(1.9, g, quat, 0.0, jitter=0.0),
-                    Waypoint(2.2, g, quat, 0.0, jitter=0.0),
-                    Waypoint(3.4, g + up * 0.12, quat, 0.0, jitter=0.3),
-                    Waypoint(5.0, g + up * 0.12, quat, 0.0, jitter=0.0),
-                ]
-            )
-        return plan
+        yaw = yaw_of(state["lid_joint"])
+        return two_hand_grasp_plan(centre, yaw, HANDLE_OFFSET, grasp_dz=GRASP_DZ, lift=0.12, lift_jitter=0.3)

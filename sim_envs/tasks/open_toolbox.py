@@ -17,8 +17,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from sim_envs.demo import Plan, Waypoint, down_quat
-from sim_envs.scene import finger_geoms
+from sim_envs.demo import Plan, Waypoint, down_quat, yaw_of
 from sim_envs.task import Task
 
 if TYPE_CHECKING:
@@ -30,12 +29,6 @@ PULL_M = 0.04  # how far the demonstrator pulls each bolt outward (2.5 cm clears
 CENTRE_RANGE = ((-0.03, 0.03), (0.50, 0.56))
 YAW_RANGE = (-0.15, 0.15)
 OPEN_RAD = float(np.radians(35.0))
-
-
-def _held(env: SimEnv, side: str) -> bool:
-    a, b = finger_geoms(side)
-    latch = f"latch_{side}"
-    return env.touching(a, latch) and env.touching(b, latch)
 
 
 def lid_angle(env: SimEnv) -> float:
@@ -61,14 +54,14 @@ class OpenToolbox(Task):
         }
 
     def stage_flags(self, env: SimEnv, reached: Mapping[str, bool]) -> dict[str, bool]:
-        grasp = _held(env, "left") and _held(env, "right")
+        grasp = env.grips("left", "latch_left") and env.grips("right", "latch_right")
         return {"grasp": bool(grasp), "open": bool(reached.get("grasp")) and lid_angle(env) > OPEN_RAD}
 
     def demo_plan(
         self, env: SimEnv, state: dict[str, np.ndarray], rng: np.random.Generator, noise: float
     ) -> Plan:
         q = np.asarray(state["toolbox_joint"], float)
-        yaw = float(2.0 * np.arctan2(q[6], q[3]))
+        yaw = yaw_of(q)
         c, s = np.cos(yaw), np.sin(yaw)
         rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
         up = np.array([0.0, 0.0, 1.0])
