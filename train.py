@@ -6,21 +6,66 @@ Resume: `python train.py resume=<run_dir>`. Multi-GPU: `torchrun --nproc_per_nod
 
 from __future__ import annotations
 
+import contextlib
+import logging
+import os
+from pathlib import Path
+
 import hydra
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
 from act_iace.config import register_resolvers
-from act_iace.training import load_run_config, run
+from act_iace.evaluation.rollout import EvalSettings, success_rate
+from act_iace.training import RunConfig, load_run_config, run
+from act_iace.training.hooks import TopKBySuccess
 
 register_resolvers()  # module level: joblib/submitit workers import this file to find `main`
+
+
+def drop_rank_output_dir(directory: Path) -> None:
+    """torchrun: rank 0 writes the run; another rank's own (timestamped) directory holds only Hydra's
+    job log, so that log goes to the console alone and the directory is removed (if nothing else is in it)."""
+    for handler in list(logging.getLogger().handlers):
+        if isinstance(handler, logging.FileHandler) and Path(handler.baseFilename).parent == directory:
+            logging.getLogger().removeHandler(handler)
+            handler.close()
+            Path(handler.baseFilename).unlink(missing_ok=True)
+    with contextlib.suppress(OSError):  # not empty: leave it
+        directory.rmdir()
+
+
+def success_hooks(cfg: RunConfig, run_dir: str) -> list[TopKBySuccess]:
+    """Rank `checkpoints/last` by sim success (train.success_*), with the run's eval execution mode."""
+    t = cfg.train
+    if not t.success_episodes:
+        return []
+    ev = cfg.resolved.get("eval", {})
+    settings = EvalSettings(
+        episodes=t.success_episodes,
+        mode=ev.get("mode", "ensemble"),
+        k=ev.get("k", 0.01),
+        chunk_steps=ev.get("chunk_steps"),
+        workers=t.success_workers,
+        device=ev.get("device", "cpu"),
+        videos=0,
+        seed_start=t.success_seed_start,
+    )
+
+    def score(checkpoint_dir) -> float:
+        successes, episodes = success_rate(run_dir, checkpoint_dir, settings)
+        return successes / episodes
+
+    return [TopKBySuccess(score, k=t.success_top_k, every=t.success_every)]
 
 
 @hydra.main(config_path="conf", config_name="config", version_base="1.3")
 def main(cfg: DictConfig) -> float | None:
     run_cfg = load_run_config(OmegaConf.to_container(cfg, resolve=True))
     run_dir = run_cfg.resume or HydraConfig.get().runtime.output_dir
-    summary = run(run_cfg, run_dir)
+    if os.environ.get("RANK", "0") != "0":
+        drop_rank_output_dir(Path(HydraConfig.get().runtime.output_dir))
+    summary = run(run_cfg, run_dir, success_hooks(run_cfg, run_dir))
     return summary["best_val_loss"]  # a sweeper could minimise it
 
 

@@ -8,6 +8,7 @@ and refuse unknown or missing keys with one line naming the section and key.
 from __future__ import annotations
 
 import dataclasses
+import os
 from dataclasses import dataclass, fields
 from typing import Any, TypeVar
 
@@ -64,7 +65,7 @@ class TrainConfig:
     val_max_batches: int | None = None  # cap validation cost on big datasets
     ckpt_every_steps: int = 0  # 0: once per epoch; always at the end
     log_every_steps: int = 10
-    num_workers: int = 0
+    num_workers: int = 0  # loader threads (act_iace.data.loader.BatchLoader); 0: batches made inline
     lr: float | None = None  # None: model.optim.lr
     lr_backbone: float | None = None  # None: model.optim.lr_backbone
     weight_decay: float | None = None  # None: model.optim.weight_decay
@@ -83,6 +84,14 @@ class TrainConfig:
     progress: bool = True
     ddp_find_unused_parameters: bool = False
     max_cache_gb: float | None = None  # passed to the data layer (None: its default)
+    # rank by success: > 0 rolls every `success_every`-th `checkpoints/last` out in sim for this many
+    # episodes (seeds from `success_seed_start`, disjoint from eval's 100000+) and keeps the
+    # `success_top_k` best under checkpoints/top/ (`eval.py checkpoint=top`); train.py wires it
+    success_episodes: int = 0
+    success_every: int = 1
+    success_top_k: int = 3
+    success_workers: int = 2
+    success_seed_start: int = 200000
 
     def __post_init__(self) -> None:
         if self.batch_size < 1:
@@ -98,7 +107,17 @@ class TrainConfig:
         if self.feature_cache_dtype not in CACHE_DTYPES:
             known = ", ".join(CACHE_DTYPES)
             raise ValueError(f"train.feature_cache_dtype: {self.feature_cache_dtype!r} is not one of {known}")
-        for key in ("val_every_steps", "ckpt_every_steps", "warmup_steps", "num_workers"):
+        for key in ("success_every", "success_top_k", "success_workers"):
+            if getattr(self, key) < 1:
+                raise ValueError(f"train.{key}: must be >= 1, got {getattr(self, key)}")
+        for key in (
+            "val_every_steps",
+            "ckpt_every_steps",
+            "warmup_steps",
+            "num_workers",
+            "success_episodes",
+            "success_seed_start",
+        ):
             if getattr(self, key) < 0:
                 raise ValueError(f"train.{key}: must be >= 0, got {getattr(self, key)}")
         if self.log_every_steps < 1:
@@ -135,6 +154,13 @@ def _first_set(*values: Any) -> Any:
     return next((v for v in values if v not in (None, "")), None)
 
 
+def _rank_output_subdir() -> str | None:
+    """`${rank_output_subdir:}`: `.hydra` in the first process of a `torchrun` job (or a plain run),
+    None (Hydra writes nothing) in the others, whose own run directories then stay empty (train.py)."""
+    return ".hydra" if os.environ.get("RANK", "0") == "0" else None
+
+
 def register_resolvers() -> None:
     """Register the OmegaConf resolvers `conf/` uses. Idempotent; call before composing a config."""
     OmegaConf.register_new_resolver("first_set", _first_set, replace=True)
+    OmegaConf.register_new_resolver("rank_output_subdir", _rank_output_subdir, replace=True)

@@ -12,6 +12,7 @@ seed: 0
 resume: null
 
 hydra:
+  output_subdir: ${rank_output_subdir:}   # .hydra/ in rank 0 only under torchrun
   run:
     # A resumed run keeps writing into its own directory.
     dir: ${first_set:${resume},outputs/${now:%Y-%m-%d}/${now:%H-%M-%S}_${model.name}_${task.name}_s${seed}}

@@ -1,10 +1,15 @@
 """Data-loading benchmark: the decoded-once cache vs. an original-ACT-style loader, same files, same process.
 
 ``python -m act_iace.bench data [--episodes 4 --length 100 ...]`` writes JPEG-compressed 4-camera 480x640
-episodes to a temporary directory, then measures samples/s through a DataLoader (batch 8, 2 workers,
-frames resized to 240x320) for (a) `ChunkDataset` over `EpisodeCache` at steady state (cache build time
-reported separately) and (b) a naive dataset that opens the HDF5 file in ``__getitem__`` and reads and
-decodes one frame per camera per sample, as ACT's ``EpisodicDataset`` does. Prints one JSON object.
+episodes to a temporary directory, then measures samples/s at batch 8 with 2 workers, frames resized to
+240x320, shuffled, at steady state, for
+(a) this project's loader, the one the trainer uses: `BatchLoader` (2 worker threads) over `ChunkDataset`
+    on the `EpisodeCache` (cache build time reported separately);
+(b) a naive dataset that opens the HDF5 file in ``__getitem__`` and reads and decodes one frame per camera
+    per sample, as ACT's ``EpisodicDataset`` does, through `torch.utils.data.DataLoader` (2 worker
+    processes);
+and, to show where the time goes, (c) the same cached `ChunkDataset` through DataLoader's 2 worker
+processes (``cached_dataloader_*``). The headline ratio is (a) / (b). Prints one JSON object.
 """
 
 from __future__ import annotations
@@ -20,12 +25,13 @@ import cv2
 import h5py
 import numpy as np
 import torch
-from torch.utils.data import DataLoader, Dataset
+from torch.utils.data import DataLoader, Dataset, RandomSampler
 
 from act_iace.data.cache import EpisodeCache
 from act_iace.data.dataset import ChunkDataset
 from act_iace.data.downsample import downsample_indices
 from act_iace.data.episode import list_episodes, write_episode
+from act_iace.data.loader import BatchLoader
 
 CAMERAS = ["cam_high", "cam_low", "cam_left_wrist", "cam_right_wrist"]
 
@@ -103,11 +109,18 @@ class NaiveEpisodeDataset(Dataset):
         }
 
 
-def measure(dataset: Dataset, batch_size: int, workers: int, warmup: int, batches: int) -> float:
-    """Samples/s over ``batches`` batches after ``warmup`` batches (workers started, caches warm)."""
-    loader = DataLoader(
+def dataloader(dataset: Dataset, batch_size: int, workers: int) -> DataLoader:
+    return DataLoader(
         dataset, batch_size=batch_size, shuffle=True, num_workers=workers, persistent_workers=workers > 0
     )
+
+
+def batch_loader(dataset: ChunkDataset, batch_size: int, workers: int) -> BatchLoader:
+    return BatchLoader(dataset, batch_size, RandomSampler(dataset), workers=workers)
+
+
+def measure(loader: DataLoader | BatchLoader, warmup: int, batches: int) -> float:
+    """Samples/s over ``batches`` batches after ``warmup`` batches (workers started, caches warm)."""
     seen, done, start = 0, 0, time.perf_counter()
     while done <= warmup + batches:  # as many epochs as needed (persistent workers: no re-fork)
         for batch in loader:
@@ -152,11 +165,14 @@ def main(argv: list[str]) -> None:
         cache = EpisodeCache.build(paths, CAMERAS, size, args.stride, workers=args.workers)
         cached_ds = ChunkDataset(cache, None, args.chunk_size)
         naive_ds = NaiveEpisodeDataset(paths, CAMERAS, size, args.chunk_size, args.stride)
-        cached_runs, naive_runs = [], []
-        for _ in range(args.rounds):  # interleaved, so a load change on a shared machine hits both
-            cached_runs.append(measure(cached_ds, args.batch_size, args.workers, args.warmup, args.batches))
-            naive_runs.append(measure(naive_ds, args.batch_size, args.workers, 2, args.naive_batches))
+        cached_runs, naive_runs, processes_runs = [], [], []
+        bs, w = args.batch_size, args.workers
+        for _ in range(args.rounds):  # interleaved, so a load change on a shared machine hits all alike
+            cached_runs.append(measure(batch_loader(cached_ds, bs, w), args.warmup, args.batches))
+            naive_runs.append(measure(dataloader(naive_ds, bs, w), 2, args.naive_batches))
+            processes_runs.append(measure(dataloader(cached_ds, bs, w), args.warmup, args.batches))
         cached, naive = float(np.median(cached_runs)), float(np.median(naive_runs))
+        processes = float(np.median(processes_runs))
     print(
         json.dumps(
             {
@@ -179,6 +195,11 @@ def main(argv: list[str]) -> None:
                 "ratio": round(cached / naive, 2),
                 "cached_runs": [round(x, 1) for x in cached_runs],
                 "naive_runs": [round(x, 1) for x in naive_runs],
+                "cached_loader": f"BatchLoader, {w} threads",
+                "naive_loader": f"torch DataLoader, {w} worker processes",
+                "cached_dataloader_processes_samples_per_s": round(processes, 1),
+                "cached_dataloader_processes_ratio": round(processes / naive, 2),
+                "cached_dataloader_processes_runs": [round(x, 1) for x in processes_runs],
                 "cache_build_s": round(cache.build_seconds, 2),
                 "cache_frames": cache.n_frames,
                 "cache_mb": round(cache.nbytes / 1e6, 1),

@@ -9,9 +9,10 @@ cameras and see those two (reported as `cameras`). Same synthetic HDF5 episodes 
 
 Baseline ("original ACT"): a Dataset that opens the HDF5 file and reads one frame per sample (float images
 built in the loader), `act` with dec_layers=7 of which only the first feeds the head (a forward hook on
-decoder layer 0, normed by the decoder's final norm, as ACT's `hs[0]`), the fp32 backbone trained end to
-end, and the L1 averaged over padded steps too. Ours: `act_iace.training.Trainer.train_step` on the
-in-memory episode cache; "+cache" = frozen backbone + cached features (not the same function: frozen).
+decoder layer 0, normed by the decoder's final norm, as ACT's `hs[0]`; the first layer's zero target
+computed in full), the fp32 backbone trained end to end, torch's dropout (`fast_dropout=False`), and the
+L1 averaged over padded steps too. Ours: `act_iace.training.Trainer.train_step` on the in-memory episode
+cache; "+cache" = frozen backbone + cached features (not the same function: frozen).
 
 Reported per subject: samples/s (end to end: loader + step; also the median step time, less sensitive to
 load bursts on a shared machine), loss/L1 over the first and last 3 steps,
@@ -134,10 +135,16 @@ class ACTStyleLoop:
         )
         torch.manual_seed(0)
         self.cfg = ModelConfig(
-            name="act", camera_names=cameras, dec_layers=7, pretrained_backbone=False, **MODEL_KW
+            name="act",
+            camera_names=cameras,
+            dec_layers=7,
+            pretrained_backbone=False,
+            fast_dropout=False,
+            **MODEL_KW,
         )
         self.model = build_model(self.cfg)
         decoder = self.model.decoders[0]
+        decoder.zero_target_shortcut = False  # ACT feeds the first layer a zero tensor and computes it all
         captured = {}
         decoder.layers[0].register_forward_hook(lambda m, i, o: captured.__setitem__("h", o))
         decoder.register_forward_hook(lambda m, i, o: m.norm(captured["h"]))  # ACT's hs[0]

@@ -69,6 +69,29 @@ class ChunkDataset(Dataset):
             sample["images"] = torch.from_numpy(hwc_to_chw(cache.images[frame]))
         return sample
 
+    def gather(self, indices: Sequence[int]) -> dict[str, torch.Tensor]:
+        """The samples at `indices` as one batch (the values of stacking `self[i]`), in a few array ops.
+
+        ``images`` is ``(B, N, 3, H, W)`` with channels-last strides: a permuted view of one `np.take` of
+        the cache's HWC frames (a copy; batches never alias the cache).
+        """
+        index = np.asarray(indices, dtype=np.int64)
+        frames, ends = self.frames[index], self.ends[index]
+        cache, k = self.cache, self.chunk_size
+        offsets = np.arange(k, dtype=np.int64)
+        is_pad = offsets[None] >= (ends - frames)[:, None]  # (B, K)
+        action = cache.action[np.where(is_pad, frames[:, None], frames[:, None] + offsets[None])]
+        action[is_pad] = 0.0
+        batch = {
+            "qpos": torch.from_numpy(cache.qpos[frames]),
+            "action": torch.from_numpy(action),
+            "is_pad": torch.from_numpy(is_pad),
+            "frame": torch.from_numpy(frames),
+        }
+        if self.with_images:
+            batch["images"] = torch.from_numpy(np.take(cache.images, frames, axis=0)).permute(0, 1, 4, 2, 3)
+        return batch
+
 
 class DataBundle(NamedTuple):
     train: ChunkDataset

@@ -26,7 +26,7 @@ from act_iace.evaluation.run_spec import RunSpec, load_run_spec
 from act_iace.evaluation.video import tile_frames, write_mp4
 
 MODES = ("ensemble", "chunk")  # the names of act_iace.policy.ExecutionConfig
-CHECKPOINTS = ("best", "last")
+CHECKPOINTS = ("best", "last", "top")  # top: the best-scoring of checkpoints/top/ (rank by success)
 
 
 @dataclass
@@ -150,13 +150,13 @@ def load_policy(checkpoint_dir: Path, settings: EvalSettings) -> Any:
     return Policy.load(checkpoint_dir, map_location=settings.device, execution=ex).eval()
 
 
-def _open_episode_runner(spec: RunSpec, settings: EvalSettings) -> tuple[Any, Any]:
+def _open_episode_runner(spec: RunSpec, settings: EvalSettings, checkpoint_dir: Path) -> tuple[Any, Any]:
     import torch
 
     import sim_envs
 
     torch.set_num_threads(settings.threads)
-    policy = load_policy(spec.checkpoint_dir(settings.checkpoint), settings)
+    policy = load_policy(checkpoint_dir, settings)
     env = sim_envs.make_env(
         spec.task, image_size=tuple(spec.image_size), cameras=spec.cameras, policy_hz=spec.policy_hz
     )
@@ -169,9 +169,9 @@ def _close(env: Any) -> None:
         close()
 
 
-def _worker(spec: RunSpec, settings: EvalSettings, jobs: Any, results: Any) -> None:
+def _worker(spec: RunSpec, settings: EvalSettings, checkpoint_dir: Path, jobs: Any, results: Any) -> None:
     try:
-        policy, env = _open_episode_runner(spec, settings)
+        policy, env = _open_episode_runner(spec, settings, checkpoint_dir)
         try:
             while True:
                 job = jobs.get()
@@ -215,7 +215,7 @@ def _append(path: Path, rec: dict[str, Any]) -> None:
 def evaluate(run_dir: str | Path, settings: EvalSettings, log: Any = print) -> dict[str, Any]:
     """Evaluate one run directory; returns (and writes) the ``eval_results.json`` document."""
     spec = load_run_spec(run_dir)
-    spec.checkpoint_dir(settings.checkpoint)  # fail now, not in a worker
+    checkpoint_dir = spec.checkpoint_dir(settings.checkpoint)  # fail now, not in a worker
     out = spec.run_dir / "eval"
     out.mkdir(exist_ok=True)
     episodes_file = out / "episodes.jsonl"
@@ -231,18 +231,21 @@ def evaluate(run_dir: str | Path, settings: EvalSettings, log: Any = print) -> d
         (s, out / "videos" / f"episode_{i:03d}_seed{s}.mp4" if i < settings.videos else None) for i, s in todo
     ]
     t0 = time.perf_counter()
+
+    def record(rec: dict[str, Any]) -> None:
+        _append(episodes_file, rec)
+        done[rec["seed"]] = rec
+        log(f"  seed {rec['seed']}: success={rec['success']} stages={rec['stages']} steps={rec['steps']}")
+
     if jobs and settings.workers == 1:
-        policy, env = _open_episode_runner(spec, settings)
+        policy, env = _open_episode_runner(spec, settings, checkpoint_dir)
         try:
             for seed, video in jobs:
-                rec = run_episode(policy, env, seed, spec, settings, video)
-                _append(episodes_file, rec)
-                done[seed] = rec
-                log(f"  seed {seed}: success={rec['success']} stages={rec['stages']} steps={rec['steps']}")
+                record(run_episode(policy, env, seed, spec, settings, video))
         finally:
             _close(env)
     elif jobs:
-        _run_parallel(spec, settings, jobs, episodes_file, done, log)
+        _run_parallel(spec, settings, checkpoint_dir, jobs, record)
     wall = time.perf_counter() - t0
     results = summarize(spec, settings, seeds, done, train_seeds)
     results["wall_s"] = round(wall, 2)
@@ -251,7 +254,24 @@ def evaluate(run_dir: str | Path, settings: EvalSettings, log: Any = print) -> d
     return results
 
 
-def _run_parallel(spec, settings, jobs, episodes_file, done, log) -> None:
+def success_rate(run_dir: str | Path, checkpoint_dir: str | Path, settings: EvalSettings) -> tuple[int, int]:
+    """(successes, episodes) of `checkpoint_dir` (any policy checkpoint of the run at `run_dir`) over
+    `settings.episodes` seeds from `settings.seed_start`, skipping the demos' seeds.
+
+    Always in `settings.workers` spawned processes, so the caller's RNG streams, torch threads and GL
+    state are untouched (a training run calls this between steps). Writes nothing: no episode records,
+    no videos; the caller keeps the score.
+    """
+    spec = load_run_spec(run_dir)
+    seeds = eval_seeds(settings, spec.train_seeds() or set())
+    recs: dict[int, dict[str, Any]] = {}
+    jobs = [(s, None) for s in seeds]
+    _run_parallel(spec, settings, Path(checkpoint_dir), jobs, lambda r: recs.update({r["seed"]: r}))
+    return sum(bool(r["success"]) for r in recs.values()), len(recs)
+
+
+def _run_parallel(spec, settings, checkpoint_dir, jobs, on_result) -> None:
+    """Run `jobs` ((seed, video path | None)) in spawned workers; `on_result(record)` as each finishes."""
     ctx = mp.get_context("spawn")  # fork after torch/EGL initialisation is unsafe
     job_q, res_q = ctx.Queue(), ctx.Queue()
     for j in jobs:
@@ -259,7 +279,8 @@ def _run_parallel(spec, settings, jobs, episodes_file, done, log) -> None:
     n = min(settings.workers, len(jobs))
     for _ in range(n):
         job_q.put(None)
-    procs = [ctx.Process(target=_worker, args=(spec, settings, job_q, res_q), daemon=True) for _ in range(n)]
+    args = (spec, settings, checkpoint_dir, job_q, res_q)
+    procs = [ctx.Process(target=_worker, args=args, daemon=True) for _ in range(n)]
     for p in procs:
         p.start()
     try:
@@ -273,10 +294,8 @@ def _run_parallel(spec, settings, jobs, episodes_file, done, log) -> None:
                 continue
             if kind == "error":
                 raise RuntimeError(f"eval worker failed: {payload}")
-            _append(episodes_file, payload)
-            done[payload["seed"]] = payload
+            on_result(payload)
             remaining -= 1
-            log(f"  seed {payload['seed']}: success={payload['success']} steps={payload['steps']}")
     finally:
         for p in procs:
             p.join(timeout=10)

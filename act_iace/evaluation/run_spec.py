@@ -29,6 +29,18 @@ class RunSpec:
         return CONTROL_HZ // self.stride
 
     def checkpoint_dir(self, name: str) -> Path:
+        """`checkpoints/<name>/`; `top`: the best policy of `checkpoints/top.json` (rank by success)."""
+        if name == "top":
+            index = self.run_dir / "checkpoints" / "top.json"
+            try:
+                ranked = json.loads(index.read_text())
+                step = int(ranked[0]["step"])
+            except (OSError, ValueError, KeyError, IndexError, TypeError) as e:
+                raise FileNotFoundError(
+                    f"{index}: no ranked checkpoint ({type(e).__name__}: {e}); train with "
+                    "train.success_episodes > 0 to rank checkpoints by success"
+                ) from None
+            name = f"top/step_{step}"
         d = self.run_dir / "checkpoints" / name
         if not (d / "policy.json").is_file():
             have = sorted(p.parent.name for p in (self.run_dir / "checkpoints").glob("*/policy.json"))

@@ -39,6 +39,7 @@ class ModelConfig:
     iace_input: str = "tokens"  # local outputs entering the IACE: "tokens" all, "cls" CLS_L/CLS_R, "none"
     iace_memory: str = "all"  # "all": every IACE output token is decoder memory; "global": not arm copies
     dropout: float = 0.1
+    fast_dropout: bool = True  # on CPUs, a 16-bit-lane dropout mask (models/attention.py); False: torch's
     pre_norm: bool = False
     activation: str = "relu"
     chunk_size: int = 100

@@ -2,7 +2,8 @@
 
 Post-norm by default (as ACT/DETR), pre-norm as an option. Every decoder layer feeds the next and the
 last one feeds the output, so no configured layer is dead weight (unlike ACT, whose 7-layer decoder
-returns the first layer's output). Tensors are batch-first: (B, L, E).
+returns the first layer's output). Tensors are batch-first: (B, L, E). Attention and dropout are
+`act_iace.models.attention`'s (torch's function, a cheaper dropout mask on CPUs).
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from act_iace.models.attention import Dropout, MultiheadAttention
 from act_iace.models.config import ModelConfig
 
 
@@ -26,14 +28,14 @@ class EncoderLayer(nn.Module):
     def __init__(self, cfg: ModelConfig) -> None:
         super().__init__()
         d = cfg.hidden_dim
-        self.self_attn = nn.MultiheadAttention(d, cfg.nheads, dropout=cfg.dropout, batch_first=True)
+        self.self_attn = MultiheadAttention(d, cfg.nheads, cfg.dropout, cfg.fast_dropout)
         self.linear1 = nn.Linear(d, cfg.dim_feedforward)
         self.linear2 = nn.Linear(cfg.dim_feedforward, d)
         self.norm1 = nn.LayerNorm(d)
         self.norm2 = nn.LayerNorm(d)
-        self.dropout = nn.Dropout(cfg.dropout)
-        self.dropout1 = nn.Dropout(cfg.dropout)
-        self.dropout2 = nn.Dropout(cfg.dropout)
+        self.dropout = Dropout(cfg.dropout, cfg.fast_dropout)
+        self.dropout1 = Dropout(cfg.dropout, cfg.fast_dropout)
+        self.dropout2 = Dropout(cfg.dropout, cfg.fast_dropout)
         self.act = _activation(cfg.activation)
         self.pre_norm = cfg.pre_norm
 
@@ -77,34 +79,59 @@ class DecoderLayer(nn.Module):
     def __init__(self, cfg: ModelConfig) -> None:
         super().__init__()
         d = cfg.hidden_dim
-        self.self_attn = nn.MultiheadAttention(d, cfg.nheads, dropout=cfg.dropout, batch_first=True)
-        self.cross_attn = nn.MultiheadAttention(d, cfg.nheads, dropout=cfg.dropout, batch_first=True)
+        self.self_attn = MultiheadAttention(d, cfg.nheads, cfg.dropout, cfg.fast_dropout)
+        self.cross_attn = MultiheadAttention(d, cfg.nheads, cfg.dropout, cfg.fast_dropout)
         self.linear1 = nn.Linear(d, cfg.dim_feedforward)
         self.linear2 = nn.Linear(cfg.dim_feedforward, d)
         self.norm1 = nn.LayerNorm(d)
         self.norm2 = nn.LayerNorm(d)
         self.norm3 = nn.LayerNorm(d)
-        self.dropout = nn.Dropout(cfg.dropout)
-        self.dropout1 = nn.Dropout(cfg.dropout)
-        self.dropout2 = nn.Dropout(cfg.dropout)
-        self.dropout3 = nn.Dropout(cfg.dropout)
+        self.dropout = Dropout(cfg.dropout, cfg.fast_dropout)
+        self.dropout1 = Dropout(cfg.dropout, cfg.fast_dropout)
+        self.dropout2 = Dropout(cfg.dropout, cfg.fast_dropout)
+        self.dropout3 = Dropout(cfg.dropout, cfg.fast_dropout)
         self.act = _activation(cfg.activation)
         self.pre_norm = cfg.pre_norm
 
     def forward(
-        self, tgt: torch.Tensor, memory: torch.Tensor, pos: torch.Tensor | None, query_pos: torch.Tensor
+        self,
+        tgt: torch.Tensor | None,
+        memory: torch.Tensor,
+        pos: torch.Tensor | None,
+        query_pos: torch.Tensor,
     ) -> torch.Tensor:
+        """(B, K, E) target (None: zero, see below), (B, S, E) memory, (1 or B, K, E) query positions.
+
+        A zero target (the first layer: DETR/ACT start from zeros) makes every self-attention value the
+        same vector, so that attention is computed in closed form (`forward_constant_value`): the same
+        function without the per-sample Q/K/V projections and score products. It needs `query_pos`
+        shared by the batch, shape (1, K, E).
+        """
         key = _with_pos(memory, pos)
+        batch = memory.shape[0]
+        if tgt is None and query_pos.shape[0] != 1:
+            raise ValueError("DecoderLayer: a zero target needs query_pos of shape (1, K, E)")
         if self.pre_norm:
-            x = self.norm1(tgt)
-            q = x + query_pos
-            tgt = tgt + self.dropout1(self.self_attn(q, q, x)[0])
+            if tgt is None:
+                zero = query_pos.new_zeros(1, 1, query_pos.shape[-1])
+                x = self.norm1(zero)
+                attn = self.self_attn.forward_constant_value(x + query_pos, x, batch)
+                tgt = zero + self.dropout1(attn.expand(batch, -1, -1))
+            else:
+                x = self.norm1(tgt)
+                q = x + query_pos
+                tgt = tgt + self.dropout1(self.self_attn(q, q, x)[0])
             x = self.norm2(tgt)
             tgt = tgt + self.dropout2(self.cross_attn(x + query_pos, key, memory)[0])
             x = self.norm3(tgt)
             return tgt + self.dropout3(self.linear2(self.dropout(self.act(self.linear1(x)))))
-        q = tgt + query_pos
-        tgt = self.norm1(tgt + self.dropout1(self.self_attn(q, q, tgt)[0]))
+        if tgt is None:
+            zero = query_pos.new_zeros(1, 1, query_pos.shape[-1])
+            attn = self.self_attn.forward_constant_value(query_pos, zero, batch)
+            tgt = self.norm1(self.dropout1(attn.expand(batch, -1, -1)))
+        else:
+            q = tgt + query_pos
+            tgt = self.norm1(tgt + self.dropout1(self.self_attn(q, q, tgt)[0]))
         tgt = self.norm2(tgt + self.dropout2(self.cross_attn(tgt + query_pos, key, memory)[0]))
         ff = self.linear2(self.dropout(self.act(self.linear1(tgt))))
         return self.norm3(tgt + self.dropout3(ff))
@@ -140,7 +167,9 @@ class Decoder(nn.Module):
     """Learned queries cross-attending to a memory; (B, S, E) memory -> (B, K, E) action tokens.
 
     `layers` is a ModuleList so callers can hook each layer's output; the output is the last layer's
-    (then the final LayerNorm that DETR/ACT apply in both norm modes).
+    (then the final LayerNorm that DETR/ACT apply in both norm modes). The first layer's target is zero
+    (as DETR/ACT); `zero_target_shortcut` (default on) lets it skip the work a zero target makes
+    redundant (`DecoderLayer.forward`); off, it is handed a zero tensor like the original.
     """
 
     def __init__(self, cfg: ModelConfig, num_queries: int) -> None:
@@ -148,10 +177,13 @@ class Decoder(nn.Module):
         self.queries = nn.Embedding(num_queries, cfg.hidden_dim)
         self.layers = nn.ModuleList(DecoderLayer(cfg) for _ in range(cfg.dec_layers))
         self.norm = nn.LayerNorm(cfg.hidden_dim)
+        self.zero_target_shortcut = True
 
     def forward(self, memory: torch.Tensor, pos: torch.Tensor) -> torch.Tensor:
-        query_pos = self.queries.weight.unsqueeze(0).expand(memory.shape[0], -1, -1)
-        tgt = torch.zeros_like(query_pos)
+        query_pos = self.queries.weight.unsqueeze(0)  # (1, K, E): the same for every sample
+        tgt = None
+        if not self.zero_target_shortcut:
+            tgt = torch.zeros(memory.shape[0], *query_pos.shape[1:], dtype=memory.dtype, device=memory.device)
         for layer in self.layers:
             tgt = layer(tgt, memory, pos, query_pos)
         return self.norm(tgt)

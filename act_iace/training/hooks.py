@@ -4,7 +4,10 @@ The default is no hook (a no-op). A hook is any callable `hook(step, checkpoint_
 `TopKBySuccess` wraps a scorer (e.g. an evaluation function that loads `Policy.load(checkpoint_dir)`,
 rolls it out and returns its success rate) and keeps the k best-scoring policies under
 `checkpoints/top/step_<n>/` with their scores in `checkpoints/top.json` (higher is better). Evaluation
-can fill this in without training importing evaluation: the entry point passes the hook to `run(...)`.
+can fill this in without training importing evaluation: the entry point passes the hook to `run(...)`
+(train.py does, with `act_iace.evaluation.rollout.success_rate`, when `train.success_episodes > 0`).
+The RNG streams are restored after scoring, so a run with the hook draws the same batches and dropout
+masks as one without it, and a resumed run stays bit-identical to an uninterrupted one.
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ from pathlib import Path
 from typing import Protocol
 
 from act_iace.atomic import atomic_write_json
+from act_iace.training.state_io import rng_state, set_rng_state
 
 
 class CheckpointHook(Protocol):
@@ -35,7 +39,11 @@ class TopKBySuccess:
         self._calls += 1
         if (self._calls - 1) % self.every:
             return None
-        value = float(self.score(checkpoint_dir))
+        saved = rng_state()
+        try:
+            value = float(self.score(checkpoint_dir))
+        finally:
+            set_rng_state(saved)
         top_root = checkpoint_dir.parent / "top"
         index_path = checkpoint_dir.parent / "top.json"
         ranked = json.loads(index_path.read_text()) if index_path.exists() else []

@@ -22,9 +22,9 @@ import numpy as np
 import torch
 from torch import nn
 from torch.nn.parallel import DistributedDataParallel
-from torch.utils.data import DataLoader
 from tqdm import tqdm
 
+from act_iace.data.loader import BatchLoader
 from act_iace.policy import Policy
 from act_iace.training.checkpoint import read_train_state, resolve_checkpoint, write_checkpoint
 from act_iace.training.data_setup import TrainData, build_data
@@ -113,7 +113,7 @@ class Trainer:
             self.data.train, num_replicas=ctx.world_size, rank=ctx.rank, shuffle=True, seed=cfg.seed
         )
         self.loader = self._loader(self.data.train, self.sampler)
-        self.val_loader: DataLoader | None = None  # built on first validation
+        self.val_loader: BatchLoader | None = None  # built on first validation
         self.steps_per_epoch = math.ceil(self.sampler.num_samples / t.batch_size)
         epoch_steps = t.epochs * self.steps_per_epoch if t.epochs is not None else math.inf
         self.total_steps = int(min(epoch_steps, t.max_steps if t.max_steps is not None else math.inf))
@@ -129,16 +129,10 @@ class Trainer:
         )
 
     # ---- data ----------------------------------------------------------------------------------
-    def _loader(self, dataset, sampler) -> DataLoader:
-        t = self.cfg.train
-        return DataLoader(
-            dataset,
-            batch_size=t.batch_size,
-            sampler=sampler,
-            num_workers=t.num_workers,
-            pin_memory=self.cuda and t.pin_memory,
-            persistent_workers=t.num_workers > 0,
-            generator=torch.Generator().manual_seed(self.cfg.seed),  # keeps the global RNG untouched
+    def _loader(self, dataset, sampler) -> BatchLoader:
+        t = self.cfg.train  # threads gathering from the decoded cache: no RNG, no worker processes
+        return BatchLoader(
+            dataset, t.batch_size, sampler, workers=t.num_workers, pin_memory=self.cuda and t.pin_memory
         )
 
     def _to_device(self, batch: dict[str, Any]) -> dict[str, Any]:

@@ -14,6 +14,7 @@ iace_layers: 2                  # IACE depth (iace_* only)
 iace_input: tokens              # tokens | cls | none: which local outputs enter the IACE
 iace_memory: all                # all | global: which IACE outputs the decoders read
 dropout: 0.1
+fast_dropout: true             # CPU: 16-bit-lane dropout masks, 3x cheaper (false: torch's dropout)
 pre_norm: false
 activation: relu
 chunk_size: 100

@@ -20,7 +20,7 @@ train:
   val_max_batches: 50
   ckpt_every_steps: 500
   log_every_steps: 50
-  num_workers: 4
+  num_workers: 4              # loader threads
   scheduler: constant
   warmup_steps: 0
   grad_clip: null
@@ -30,3 +30,10 @@ train:
   channels_last: true
   pin_memory: true
   feature_cache: false
+  # rank by success (0 = off): roll every success_every-th checkpoints/last out in sim for
+  # success_episodes episodes (seeds from 200000, disjoint from eval's) and keep the success_top_k best
+  # under checkpoints/top/ (`python eval.py run_dir=... checkpoint=top`)
+  success_episodes: 0
+  success_every: 1
+  success_top_k: 3
+  success_workers: 2

@@ -36,3 +36,10 @@ train:
   compile: false
   feature_cache: false
   progress: false
+  # rank by success (0 = off): roll every success_every-th checkpoints/last out in sim for
+  # success_episodes episodes (seeds from 200000, disjoint from eval's) and keep the success_top_k best
+  # under checkpoints/top/ (`python eval.py run_dir=... checkpoint=top`)
+  success_episodes: 0
+  success_every: 1
+  success_top_k: 3
+  success_workers: 2

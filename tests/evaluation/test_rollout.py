@@ -83,3 +83,30 @@ def test_eval_benchmark_prints_one_json(capsys):
     out = json.loads(capsys.readouterr().out)
     assert set(out["throughput"]) >= {"workers_1", "workers_2", "ratio_2_vs_1", "steady_ratio_2_vs_1"}
     assert out["latency_ms"]["cpu"]["act"]["n"] == 1
+
+
+def test_success_rate_scores_any_checkpoint_and_writes_nothing(policy_run):
+    from act_iace.evaluation.rollout import success_rate
+
+    before = sorted(p.relative_to(policy_run) for p in policy_run.rglob("*"))
+    settings = EvalSettings(episodes=2, max_steps=3, workers=1, videos=0, seed_start=200000)
+    successes, episodes = success_rate(policy_run, policy_run / "checkpoints" / "last", settings)
+    assert episodes == 2 and successes == 0  # an untrained policy, 3 steps: nothing to succeed at
+    assert sorted(p.relative_to(policy_run) for p in policy_run.rglob("*")) == before
+
+
+def test_top_checkpoint_resolves_from_the_ranking(policy_run):
+    from act_iace.evaluation.run_spec import load_run_spec
+
+    spec = load_run_spec(policy_run)
+    with pytest.raises(FileNotFoundError, match="top.json: no ranked checkpoint.*success_episodes"):
+        spec.checkpoint_dir("top")
+    ranked = policy_run / "checkpoints" / "top" / "step_7"
+    ranked.mkdir(parents=True)
+    for name in ("policy.json", "policy.safetensors"):
+        (ranked / name).write_bytes((policy_run / "checkpoints" / "last" / name).read_bytes())
+    (policy_run / "checkpoints" / "top.json").write_text(json.dumps([{"step": 7, "score": 0.4}]))
+    assert spec.checkpoint_dir("top") == ranked
+    settings = EvalSettings(episodes=1, checkpoint="top", **{**SHORT, "videos": 0})
+    res = evaluate(policy_run, settings, log=lambda *_: None)
+    assert res["checkpoint"] == "top" and res["episodes"] == 1

@@ -1,4 +1,4 @@
-"""Function-preserving shortcuts: the CLS-only last CVAE layer and the frozen ResNet stem."""
+"""Function-preserving shortcuts: the CLS-only last CVAE layer, the frozen stem, the zero decoder target."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import torch
 from act_iace.models import build_model
 from act_iace.models.backbone import ResNet18Backbone
 from act_iace.models.config import ModelConfig, tiny_config
-from act_iace.models.transformer import Encoder
+from act_iace.models.transformer import Decoder, Encoder
 
 
 @pytest.mark.parametrize("pre_norm", [False, True])
@@ -102,3 +102,34 @@ def test_frozen_stem_builds_no_graph_but_same_output_and_grads() -> None:
     x = images.clone().requires_grad_(True)
     frozen(x).sum().backward()
     assert x.grad is not None and x.grad.abs().sum() > 0
+
+
+@pytest.mark.parametrize("pre_norm", [False, True])
+@pytest.mark.parametrize("training", [False, True])
+def test_decoder_zero_target_shortcut_is_the_same_function(pre_norm: bool, training: bool) -> None:
+    """The closed-form first self-attention == a zero target computed in full: outputs, the dropout
+    masks drawn (same seed, same draws) and every parameter's gradient."""
+    torch.manual_seed(4)
+    cfg = tiny_config("act", pre_norm=pre_norm, dec_layers=2, dropout=0.2 if training else 0.0)
+    decoder = Decoder(cfg, 6).double().train(training)
+    for p in decoder.parameters():  # non-trivial biases and norms, so a dropped term would show
+        torch.nn.init.normal_(p, 0.0, 0.3) if p.dim() == 1 else None
+    memory, pos = torch.randn(3, 5, 32, dtype=torch.float64), torch.randn(1, 5, 32, dtype=torch.float64)
+    weight = torch.randn(3, 6, 32, dtype=torch.float64)
+    results = []
+    for shortcut in (True, False):
+        decoder.zero_target_shortcut = shortcut
+        decoder.zero_grad()
+        torch.manual_seed(9)
+        out = decoder(memory, pos)
+        (out * weight).sum().backward()
+        after = torch.rand(1)  # the RNG stream advanced by the same draws
+        results.append((out.detach(), {n: p.grad.clone() for n, p in decoder.named_parameters()}, after))
+    (out_a, grads_a, after_a), (out_b, grads_b, after_b) = results
+    assert out_a.shape == (3, 6, 32)
+    torch.testing.assert_close(out_a, out_b, rtol=1e-10, atol=1e-12)
+    torch.testing.assert_close(after_a, after_b, rtol=0, atol=0)
+    for name in grads_b:
+        torch.testing.assert_close(grads_a[name], grads_b[name], rtol=1e-9, atol=1e-11, msg=name)
+    if training:  # the dropout path used the scores: the query embedding and q/k weights get gradients
+        assert grads_a["queries.weight"].abs().sum() > 0

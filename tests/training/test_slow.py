@@ -160,3 +160,55 @@ def test_train_benchmark_prints_one_json_object(capsys):
     # the baseline computes 6 dead decoder layers forward; the cached run skips the backbone
     flops = {k: v["gflop_per_step"] for k, v in out["subjects"].items()}
     assert flops["baseline_original_act"] > flops["act"] > flops["act+cache"]
+
+
+def test_rank_by_success_keeps_top_checkpoints_and_changes_no_weights(
+    tiny_dataset: Path, tmp_path: Path, run_train
+):
+    """train.success_episodes > 0: every checkpoint is rolled out in the real sim env (spawned workers),
+    the best is kept under checkpoints/top/, eval.py checkpoint=top evaluates it, and the training
+    itself is bit-identical to a run without the hook (its RNG use is undone)."""
+    common = [
+        "model=act",
+        "train=smoke",
+        f"task.dataset_dir={tiny_dataset}",
+        "train.epochs=null",
+        "train.max_steps=4",
+        "train.ckpt_every_steps=2",
+    ]
+    plain, ranked = tmp_path / "plain", tmp_path / "ranked"
+    run_train([*common, f"hydra.run.dir={plain}"], cwd=tmp_path)
+    hook = ["train.success_episodes=1", "train.success_workers=1", "train.success_top_k=1"]
+    run_train([*common, *hook, f"hydra.run.dir={ranked}"], cwd=tmp_path, timeout=400)
+    top = json.loads((ranked / "checkpoints" / "top.json").read_text())
+    assert len(top) == 1 and top[0]["step"] in (2, 4) and 0.0 <= top[0]["score"] <= 1.0
+    assert [p.name for p in (ranked / "checkpoints" / "top").iterdir()] == [f"step_{top[0]['step']}"]
+    scores = [json.loads(x) for x in (ranked / "metrics.jsonl").read_text().splitlines()]
+    assert [r["step"] for r in scores if "hook/score" in r] == [2, 4]
+    _assert_same_tensors(
+        load_file(ranked / "checkpoints" / "last" / "policy.safetensors"),
+        load_file(plain / "checkpoints" / "last" / "policy.safetensors"),
+    )
+    assert _train_losses(ranked) == _train_losses(plain)
+    proc = subprocess.run(
+        [sys.executable, str(REPO / "eval.py"), f"run_dir={ranked}", "checkpoint=top", "episodes=1",
+         "workers=1", "videos=0", "max_steps=3"],
+        cwd=tmp_path, env=ENV, capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    results = json.loads((ranked / "eval" / "eval_results.json").read_text())
+    assert results["checkpoint"] == "top" and results["eval_seeds"] == [100000]
+
+
+def test_torchrun_train_py_leaves_one_run_directory(tiny_dataset: Path, tmp_path: Path, run_train):
+    """Every rank composes its own run directory (timestamps can differ by a second; here the rank is in
+    the name, so they always differ); only rank 0's stays, the others leave nothing behind."""
+    launcher = [sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc_per_node=2"]
+    args = ["train=smoke", f"task.dataset_dir={tiny_dataset}", "train.epochs=null", "train.max_steps=2"]
+    run_train(
+        [*args, "hydra.run.dir=outputs/run_r${oc.env:RANK}"], cwd=tmp_path, launcher=launcher, timeout=300
+    )
+    assert sorted(p.name for p in (tmp_path / "outputs").iterdir()) == ["run_r0"]
+    run = tmp_path / "outputs" / "run_r0"
+    assert json.loads((run / "run.json").read_text())["world_size"] == 2
+    assert (run / ".hydra" / "config.yaml").is_file() and (run / "checkpoints" / "last").is_dir()

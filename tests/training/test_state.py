@@ -130,3 +130,21 @@ def test_top_k_hook_keeps_the_best_scores(tmp_path):
     top = sorted(p.name for p in (tmp_path / "checkpoints" / "top").iterdir())
     assert top == ["step_20", "step_30"]
     assert (tmp_path / "checkpoints" / "top" / "step_20" / "policy.json").read_text() == "20"
+
+
+def test_top_k_hook_restores_the_rng_streams(tmp_path):
+    last = tmp_path / "checkpoints" / "last"
+    write_checkpoint(last, lambda d: [(d / n).write_text("x") for n in ("policy.json", "policy.safetensors")])
+
+    def greedy_score(_):  # a scorer that draws from every stream (e.g. builds a model, samples seeds)
+        torch.rand(100), np.random.rand(10), random.random()
+        return 0.5
+
+    torch.manual_seed(1), np.random.seed(1), random.seed(1)
+    TopKBySuccess(greedy_score, k=1)(10, last)
+    after_hook = (torch.rand(3), np.random.rand(3), random.random())
+    torch.manual_seed(1), np.random.seed(1), random.seed(1)
+    untouched = (torch.rand(3), np.random.rand(3), random.random())
+    torch.testing.assert_close(after_hook[0], untouched[0], rtol=0, atol=0)
+    np.testing.assert_array_equal(after_hook[1], untouched[1])
+    assert after_hook[2] == untouched[2]
