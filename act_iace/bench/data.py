@@ -9,7 +9,9 @@ episodes to a temporary directory, then measures samples/s at batch 8 with 2 wor
     per sample, as ACT's ``EpisodicDataset`` does, through `torch.utils.data.DataLoader` (2 worker
     processes);
 and, to show where the time goes, (c) the same cached `ChunkDataset` through DataLoader's 2 worker
-processes (``cached_dataloader_*``). The headline ratio is (a) / (b). Prints one JSON object.
+processes (``cached_dataloader_*``) and (d) `BatchLoader` with no worker threads, each batch made inline
+(``cached_inline_*``, the `cpu` training profile's setting). The headline ratio is (a) / (b). Prints one
+JSON object.
 """
 
 from __future__ import annotations
@@ -165,14 +167,15 @@ def main(argv: list[str]) -> None:
         cache = EpisodeCache.build(paths, CAMERAS, size, args.stride, workers=args.workers)
         cached_ds = ChunkDataset(cache, None, args.chunk_size)
         naive_ds = NaiveEpisodeDataset(paths, CAMERAS, size, args.chunk_size, args.stride)
-        cached_runs, naive_runs, processes_runs = [], [], []
+        cached_runs, naive_runs, processes_runs, inline_runs = [], [], [], []
         bs, w = args.batch_size, args.workers
         for _ in range(args.rounds):  # interleaved, so a load change on a shared machine hits all alike
             cached_runs.append(measure(batch_loader(cached_ds, bs, w), args.warmup, args.batches))
             naive_runs.append(measure(dataloader(naive_ds, bs, w), 2, args.naive_batches))
             processes_runs.append(measure(dataloader(cached_ds, bs, w), args.warmup, args.batches))
+            inline_runs.append(measure(batch_loader(cached_ds, bs, 0), args.warmup, args.batches))
         cached, naive = float(np.median(cached_runs)), float(np.median(naive_runs))
-        processes = float(np.median(processes_runs))
+        processes, inline = float(np.median(processes_runs)), float(np.median(inline_runs))
     print(
         json.dumps(
             {
@@ -200,6 +203,9 @@ def main(argv: list[str]) -> None:
                 "cached_dataloader_processes_samples_per_s": round(processes, 1),
                 "cached_dataloader_processes_ratio": round(processes / naive, 2),
                 "cached_dataloader_processes_runs": [round(x, 1) for x in processes_runs],
+                "cached_inline_samples_per_s": round(inline, 1),
+                "cached_inline_ratio": round(inline / naive, 2),
+                "cached_inline_runs": [round(x, 1) for x in inline_runs],
                 "cache_build_s": round(cache.build_seconds, 2),
                 "cache_frames": cache.n_frames,
                 "cache_mb": round(cache.nbytes / 1e6, 1),

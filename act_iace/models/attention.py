@@ -13,7 +13,7 @@ other devices (CUDA's dropout is fused and cheap) it is `F.dropout`.
 baseline uses it). `MultiheadAttention` computes what `torch.nn.MultiheadAttention(batch_first=True)`
 computes, with the same parameter names (`in_proj_weight`, `in_proj_bias`, `out_proj`) and
 initialisation, but drops the attention weights with `dropout`. It returns the head-averaged attention
-weights before dropout.
+weights before dropout, by default only in eval mode (training has no use for them).
 """
 
 from __future__ import annotations
@@ -94,8 +94,9 @@ class MultiheadAttention(nn.Module):
         key: torch.Tensor,
         value: torch.Tensor,
         key_padding_mask: torch.Tensor | None = None,
-        need_weights: bool = True,
+        need_weights: bool | None = None,
     ) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """`need_weights=None`: the head-averaged weights in eval mode (for hooks), None in training."""
         e = self.embed_dim
         w, b = self.in_proj_weight, self.in_proj_bias
         if query is key:  # self-attention with positions on both: one projection for q and k
@@ -111,6 +112,8 @@ class MultiheadAttention(nn.Module):
         kept = dropout(attn, self.dropout, self.training, self.fast_dropout)
         out = torch.matmul(kept, v)  # (B, H, Lq, E/H)
         out = self.out_proj(out.transpose(1, 2).reshape(query.shape[0], query.shape[1], e))
+        if need_weights is None:
+            need_weights = not self.training
         return out, (attn.mean(dim=1) if need_weights else None)
 
     def forward_constant_value(

@@ -28,3 +28,4 @@ def test_bench_data_smoke(capsys):
     assert out["benchmark"] == "data" and out["cache_frames"] == 8
     assert out["cache_mb"] == round(8 * 4 * 24 * 32 * 3 / 1e6 + (2 * 8 * 14 * 4 + 3 * 8) / 1e6, 1)
     assert out["cached_samples_per_s"] > 0 and out["naive_samples_per_s"] > 0 and out["ratio"] > 0
+    assert out["cached_inline_samples_per_s"] > 0 and out["cached_dataloader_processes_samples_per_s"] > 0

@@ -101,3 +101,11 @@ def test_model_uses_torch_dropout_when_asked() -> None:
     assert not any(m.fast for m in slow.modules() if isinstance(m, Dropout))
     assert not any(m.fast_dropout for m in slow.modules() if isinstance(m, MultiheadAttention))
     assert set(fast.state_dict()) == set(slow.state_dict())
+
+
+def test_attention_weights_by_default_only_in_eval_mode() -> None:
+    attn = MultiheadAttention(16, 4, dropout=0.0)
+    x = torch.randn(2, 5, 16)
+    assert attn.train()(x, x, x)[1] is None
+    assert attn.train()(x, x, x, need_weights=True)[1].shape == (2, 5, 5)
+    assert attn.eval()(x, x, x)[1].shape == (2, 5, 5)
