@@ -83,6 +83,24 @@ def yaw_of(free_qpos) -> float:
     return float(2.0 * np.arctan2(q[6], q[3]))
 
 
+def both_arms_top_down(yaw: float) -> tuple[tuple[str, float, np.ndarray], ...]:
+    """(side, sign, gripper quaternion) of the two arms facing each other across an object at `yaw`:
+    left at -1 along the object's axis, right at +1, both pointing down."""
+    return (("left", -1.0, down_quat(yaw)), ("right", 1.0, down_quat(yaw + np.pi)))
+
+
+def descend_and_close(g: np.ndarray, quat: np.ndarray, above: float) -> list[Waypoint]:
+    """A top-down grasp at point `g` until t = 1.9 s: approach `above` metres over it, go straight down
+    (no jitter from 4 cm up), arrive, close the gripper. Callers append the hold and what follows."""
+    up = np.array([0.0, 0.0, 1.0])
+    return [
+        Waypoint(0.9, g + up * above, quat, 1.0),
+        Waypoint(1.3, g + up * 0.04, quat, 1.0, jitter=0.0),  # straight down from here
+        Waypoint(1.6, g, quat, 1.0, jitter=0.0),
+        Waypoint(1.9, g, quat, 0.0, jitter=0.0),
+    ]
+
+
 def two_hand_grasp_plan(
     centre: np.ndarray, yaw: float, offset: float, grasp_dz: float, lift: float, lift_jitter: float
 ) -> Plan:
@@ -91,14 +109,11 @@ def two_hand_grasp_plan(
     axis = np.array([np.cos(yaw), np.sin(yaw), 0.0])
     up = np.array([0.0, 0.0, 1.0])
     plan = Plan()
-    for side, sign, quat in (("left", -1.0, down_quat(yaw)), ("right", 1.0, down_quat(yaw + np.pi))):
+    for side, sign, quat in both_arms_top_down(yaw):
         g = centre + sign * offset * axis + up * grasp_dz
         plan.arm(side).extend(
             [
-                Waypoint(0.9, g + up * 0.12, quat, 1.0),
-                Waypoint(1.3, g + up * 0.04, quat, 1.0, jitter=0.0),  # straight down from here
-                Waypoint(1.6, g, quat, 1.0, jitter=0.0),
-                Waypoint(1.9, g, quat, 0.0, jitter=0.0),
+                *descend_and_close(g, quat, above=0.12),
                 Waypoint(2.2, g, quat, 0.0, jitter=0.0),
                 Waypoint(3.4, g + up * lift, quat, 0.0, jitter=lift_jitter),
                 Waypoint(5.0, g + up * lift, quat, 0.0, jitter=0.0),

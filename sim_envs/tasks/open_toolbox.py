@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from sim_envs.demo import Plan, Waypoint, down_quat, yaw_of
+from sim_envs.demo import Plan, Waypoint, both_arms_top_down, descend_and_close, yaw_of
 from sim_envs.task import Task
 
 if TYPE_CHECKING:
@@ -66,15 +66,12 @@ class OpenToolbox(Task):
         rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
         up = np.array([0.0, 0.0, 1.0])
         plan = Plan()
-        for side, sign, quat in (("left", -1.0, down_quat(yaw)), ("right", 1.0, down_quat(yaw + np.pi))):
+        for side, sign, quat in both_arms_top_down(yaw):
             g = q[:3] + rot @ (LATCH_POS * [sign, 1.0, 1.0]) + up * GRASP_DZ
             out = rot @ np.array([sign * PULL_M, 0.0, 0.0])
             plan.arm(side).extend(
                 [
-                    Waypoint(0.9, g + up * 0.1, quat, 1.0),
-                    Waypoint(1.3, g + up * 0.04, quat, 1.0, jitter=0.0),  # straight down from here
-                    Waypoint(1.6, g, quat, 1.0, jitter=0.0),
-                    Waypoint(1.9, g, quat, 0.0, jitter=0.0),
+                    *descend_and_close(g, quat, above=0.1),
                     Waypoint(2.1, g, quat, 0.0, jitter=0.0),
                     Waypoint(2.7, g + out, quat, 0.0, jitter=0.0),  # both bolts out together
                     Waypoint(3.5, g + out, quat, 0.0, jitter=0.0),
