@@ -88,6 +88,11 @@ class MultiheadAttention(nn.Module):
         b, n, _ = x.shape
         return x.view(b, n, self.num_heads, -1).transpose(1, 2)  # (B, H, L, E/H)
 
+    @staticmethod
+    def _scores(q: torch.Tensor, k: torch.Tensor) -> torch.Tensor:
+        """Scaled dot products of per-head queries and keys: (B, H, Lq, Lk)."""
+        return torch.matmul(q * (1.0 / math.sqrt(q.shape[-1])), k.transpose(-2, -1))
+
     def forward(
         self,
         query: torch.Tensor,
@@ -105,7 +110,7 @@ class MultiheadAttention(nn.Module):
             q, k = F.linear(query, w[:e], b[:e]), F.linear(key, w[e : 2 * e], b[e : 2 * e])
         v = F.linear(value, w[2 * e :], b[2 * e :])
         q, k, v = self._heads(q), self._heads(k), self._heads(v)
-        scores = torch.matmul(q * (1.0 / math.sqrt(q.shape[-1])), k.transpose(-2, -1))  # (B, H, Lq, Lk)
+        scores = self._scores(q, k)
         if key_padding_mask is not None:
             scores = scores.masked_fill(key_padding_mask[:, None, None, :], float("-inf"))
         attn = scores.softmax(dim=-1)
@@ -132,7 +137,7 @@ class MultiheadAttention(nn.Module):
         if not (self.training and self.dropout > 0.0):
             return self.out_proj(v).view(1, 1, e).expand(1, query.shape[1], e)
         q, k = (self._heads(t) for t in F.linear(query, w[: 2 * e], b[: 2 * e]).chunk(2, dim=-1))
-        attn = torch.matmul(q * (1.0 / math.sqrt(q.shape[-1])), k.transpose(-2, -1)).softmax(dim=-1)
+        attn = self._scores(q, k).softmax(dim=-1)
         kept = dropout(attn.expand(batch, -1, -1, -1), self.dropout, True, self.fast_dropout).sum(-1)
         # out_proj(concat_h kept_h * v_h) = sum_h kept_h * (W_out[:, head h] @ v_h) + bias
         per_head = (self.out_proj.weight.view(e, h, -1) * v.view(1, h, -1)).sum(-1)  # (E, H)
