@@ -1,6 +1,8 @@
-"""Evaluate a trained run in simulation: `python eval.py run_dir=outputs/... [episodes=25 ...]`.
+"""Evaluate a policy in simulation: `python eval.py checkpoint=<dir>` or `python eval.py run_dir=<run>`.
 
-Writes `<run_dir>/eval/eval_results.json`, `eval/episodes.jsonl` and `eval/videos/*.mp4`.
+A checkpoint directory is enough (its `policy.json` says what the policy observes); with `run_dir`,
+`checkpoint` may also name one of the run's (`best`, `last`, `top`). Writes `eval/eval_results.json`,
+`eval/episodes.jsonl` and `eval/videos/*.mp4` under the run directory (or, without one, the checkpoint).
 """
 
 from __future__ import annotations
@@ -10,7 +12,10 @@ import json
 import hydra
 from omegaconf import DictConfig, OmegaConf
 
+from act_iace.config import register_resolvers
 from act_iace.evaluation.rollout import EvalSettings, evaluate
+
+register_resolvers()
 
 
 @hydra.main(config_path="conf", config_name="evaluate", version_base="1.3")

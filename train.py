@@ -7,6 +7,7 @@ Resume: `python train.py resume=<run_dir>`. Multi-GPU: `torchrun --nproc_per_nod
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import logging
 import os
 from pathlib import Path
@@ -35,25 +36,21 @@ def drop_rank_output_dir(directory: Path) -> None:
         directory.rmdir()
 
 
-def success_hooks(cfg: RunConfig, run_dir: str) -> list[TopKBySuccess]:
-    """Rank `checkpoints/last` by sim success (train.success_*), with the run's eval execution mode."""
+def success_hooks(cfg: RunConfig) -> list[TopKBySuccess]:
+    """Rank `checkpoints/last` by sim success (train.success_*), with the run's eval profile otherwise."""
     t = cfg.train
     if not t.success_episodes:
         return []
-    ev = cfg.resolved.get("eval", {})
-    settings = EvalSettings(
+    settings = dataclasses.replace(
+        EvalSettings(**cfg.eval),
         episodes=t.success_episodes,
-        mode=ev.get("mode", "ensemble"),
-        k=ev.get("k", 0.01),
-        chunk_steps=ev.get("chunk_steps"),
         workers=t.success_workers,
-        device=ev.get("device", "cpu"),
         videos=0,
         seed_start=t.success_seed_start,
     )
 
     def score(checkpoint_dir) -> float:
-        successes, episodes = success_rate(run_dir, checkpoint_dir, settings)
+        successes, episodes = success_rate(checkpoint_dir, settings)
         return successes / episodes
 
     return [TopKBySuccess(score, k=t.success_top_k, every=t.success_every)]
@@ -65,7 +62,7 @@ def main(cfg: DictConfig) -> float | None:
     run_dir = run_cfg.resume or HydraConfig.get().runtime.output_dir
     if os.environ.get("RANK", "0") != "0":
         drop_rank_output_dir(Path(HydraConfig.get().runtime.output_dir))
-    summary = run(run_cfg, run_dir, success_hooks(run_cfg, run_dir))
+    summary = run(run_cfg, run_dir, success_hooks(run_cfg))
     return summary["best_val_loss"]  # a sweeper could minimise it
 
 

@@ -1,21 +1,25 @@
-"""Typed, validated task and training configuration (the `task:` and `train:` sections of `conf/`).
+"""Typed, validated task, training and optimizer configuration (`task:`, `train:`, `model.optim:` of `conf/`).
 
 Entry points turn the composed Hydra config into these objects once (STYLE rule 1); nothing below them
 reads Hydra. `from_dict` helpers accept plain dicts (e.g. `OmegaConf.to_container(cfg, resolve=True)`)
-and refuse unknown or missing keys with one line naming the section and key.
+and refuse unknown or missing keys with one line naming the section and key. `register_configs` stores
+these dataclasses (and `ModelConfig`) in Hydra's ConfigStore as the schemas of the config groups, so a
+YAML file holds only what differs from them and `--cfg job` still shows every resolved key.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import os
+import typing
 from dataclasses import dataclass, fields
 from typing import Any, TypeVar
 
 from omegaconf import OmegaConf
 
-TASK_KINDS = ("sync", "async", "anchor")
-WRIST_CAMERAS = ("cam_left_wrist", "cam_right_wrist")
+from act_iace.data.aloha import CAMERAS, STATE_DIM
+from act_iace.models.config import ModelConfig
+
 SCHEDULERS = ("constant", "cosine")
 DEVICES = ("auto", "cpu", "cuda")
 CACHE_DTYPES = ("float32", "float16", "bfloat16")
@@ -25,28 +29,25 @@ T = TypeVar("T")
 
 @dataclass(frozen=True)
 class TaskConfig:
-    """One task of DESIGN §5: where its episodes are and what the policy observes."""
+    """What a user chooses about one task's data: where its episodes are and what the policy observes.
+
+    The task's facts (kind, stages, episode length) belong to the sim task (`sim_envs.TASKS[name]`)."""
 
     name: str
-    kind: str
-    stages: tuple[str, ...]
     dataset_dir: str
-    cameras: tuple[str, ...]
-    image_size: tuple[int, int]  # (H, W) frames are resized to
-    episode_len: int  # 50 Hz control steps
-    state_dim: int = 14
-    stride: int = 2
+    cameras: tuple[str, ...] = CAMERAS
+    image_size: tuple[int, int] = (480, 640)  # (H, W) frames are resized to (ALOHA native)
+    state_dim: int = STATE_DIM
+    stride: int = 2  # 50 Hz recording -> 25 Hz training (the paper)
 
     def __post_init__(self) -> None:
-        if self.kind not in TASK_KINDS:
-            raise ValueError(f"task.kind: {self.kind!r} is not one of {', '.join(TASK_KINDS)}")
         if not self.cameras:
             raise ValueError(f"task.cameras: task {self.name!r} needs at least one camera")
         if len(set(self.cameras)) != len(self.cameras):
             raise ValueError(f"task.cameras: duplicate camera names in {list(self.cameras)}")
         if len(self.image_size) != 2 or min(self.image_size) < 1:
             raise ValueError(f"task.image_size: expected [H, W] > 0, got {list(self.image_size)}")
-        for key in ("episode_len", "state_dim", "stride"):
+        for key in ("state_dim", "stride"):
             if getattr(self, key) < 1:
                 raise ValueError(f"task.{key}: must be >= 1, got {getattr(self, key)}")
 
@@ -124,6 +125,33 @@ class TrainConfig:
             raise ValueError(f"train.log_every_steps: must be >= 1, got {self.log_every_steps}")
 
 
+@dataclass(frozen=True)
+class OptimConfig:
+    lr: float = 1e-5
+    lr_backbone: float = 1e-5
+    weight_decay: float = 1e-4
+    betas: tuple[float, float] = (0.9, 0.999)
+
+    @classmethod
+    def from_sections(cls, optim: dict[str, Any] | None, train: TrainConfig) -> OptimConfig:
+        """Merge the model's `optim:` block with the profile's overrides; unknown keys fail."""
+        values = dict(optim or {})
+        known = {"lr", "lr_backbone", "weight_decay", "betas"}
+        unknown = sorted(set(values) - known)
+        if unknown:
+            raise ValueError(f"model.optim.{unknown[0]}: unknown key; known keys: {', '.join(sorted(known))}")
+        for key in ("lr", "lr_backbone", "weight_decay"):
+            override = getattr(train, key)
+            if override is not None:
+                values[key] = override
+        if "betas" in values:
+            values["betas"] = tuple(values["betas"])
+        cfg = cls(**values)
+        if cfg.lr <= 0 or cfg.lr_backbone < 0 or cfg.weight_decay < 0:
+            raise ValueError(f"model.optim: lr must be > 0, lr_backbone and weight_decay >= 0, got {cfg}")
+        return cfg
+
+
 def from_dict(cls: type[T], section: str, values: dict[str, Any]) -> T:
     """Build dataclass `cls` from `values`; unknown or missing keys fail naming `section.key`."""
     known = {f.name: f for f in fields(cls)}  # type: ignore[arg-type]
@@ -161,6 +189,32 @@ def _rank_output_subdir() -> str | None:
 
 
 def register_resolvers() -> None:
-    """Register the OmegaConf resolvers `conf/` uses. Idempotent; call before composing a config."""
+    """Register the OmegaConf resolvers and the schemas `conf/` uses. Idempotent; call before composing."""
     OmegaConf.register_new_resolver("first_set", _first_set, replace=True)
     OmegaConf.register_new_resolver("rank_output_subdir", _rank_output_subdir, replace=True)
+    register_configs()
+
+
+def _schema(cls: type, drop: tuple[str, ...] = (), extra: tuple = ()) -> type:
+    """A plain (writable, unvalidated) copy of dataclass `cls` for Hydra's ConfigStore; validation stays
+    in `cls` itself, which the entry point builds from the composed config."""
+    hints = typing.get_type_hints(cls)
+    specs = [
+        (f.name, hints[f.name], dataclasses.field(default=f.default, default_factory=f.default_factory))
+        for f in fields(cls)
+        if f.name not in drop
+    ]
+    return dataclasses.make_dataclass(f"{cls.__name__}Schema", [*specs, *extra])
+
+
+def register_configs() -> None:
+    """Store the schemas `conf/` extends (`schema/model`, `schema/task`, `schema/train`). Idempotent."""
+    from hydra.core.config_store import ConfigStore
+
+    store = ConfigStore.instance()
+    optim_schema = _schema(OptimConfig)
+    optim = ("optim", optim_schema, dataclasses.field(default_factory=optim_schema))
+    # state_dim and camera_names of the model come from the task section
+    model = _schema(ModelConfig, drop=("state_dim", "camera_names"), extra=(optim,))
+    for name, node in (("model", model), ("task", _schema(TaskConfig)), ("train", _schema(TrainConfig))):
+        store.store(group="schema", name=name, node=node, package=name)

@@ -1,6 +1,9 @@
 # Top-level config: `python train.py model=<name> task=<name> train=<profile> [key=value ...]`.
 # One name is the YAML file, the registry key and the run-directory tag (STYLE rule 1).
 defaults:
+  - schema/model   # the dataclass schemas (act_iace.config.register_configs): YAMLs hold only differences
+  - schema/task
+  - schema/train
   - model: act
   - task: transfer_cube
   - train: cpu

@@ -1,11 +1,11 @@
-# eval.py's top config: `python eval.py run_dir=<run> [episodes=25 mode=chunked workers=1 ...]`.
+# eval.py's top config: `python eval.py checkpoint=<dir> | run_dir=<run> [episodes=25 mode=chunk ...]`.
 # `eval=<profile>` picks conf/eval/<profile>.yaml; the top-level keys below default to the profile's
 # values and can be overridden one by one (`episodes=5`).
 defaults:
   - eval: default
   - _self_
 
-run_dir: ???
+run_dir: null     # a run directory: checkpoint may then be a name (best | last | top)
 episodes: ${eval.episodes}
 mode: ${eval.mode}
 k: ${eval.k}
@@ -13,7 +13,7 @@ chunk_steps: ${eval.chunk_steps}
 workers: ${eval.workers}
 threads: ${eval.threads}
 videos: ${eval.videos}
-checkpoint: ${eval.checkpoint}
+checkpoint: ${eval.checkpoint}  # best | last | top of run_dir, or a checkpoint directory
 seed_start: ${eval.seed_start}
 device: ${eval.device}
 max_steps: null  # cap on policy steps per episode (smoke tests); null = the task's episode length
@@ -21,7 +21,7 @@ fresh: false     # true: discard eval/episodes.jsonl of an earlier evaluation in
 
 hydra:
   run:
-    dir: ${run_dir}/eval
+    dir: ${first_set:${run_dir},${checkpoint}}/eval
   output_subdir: null
   job:
     chdir: false

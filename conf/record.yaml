@@ -2,6 +2,7 @@
 # `task=<name>` picks conf/task/<name>.yaml (the same group train.py uses); its `name` is the sim task.
 # The other keys are the fields of sim_envs.recorder.RecordConfig.
 defaults:
+  - schema/task
   - task: transfer_cube
   - override hydra/job_logging: stdout  # no record.log in the working directory
   - _self_

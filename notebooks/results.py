@@ -60,5 +60,5 @@ checkpoint = pick_attention_run(runs)
 if checkpoint is None:
     print("no iace_* run with a checkpoint under", OUTPUTS)
 else:
-    attention = attention_for_run(checkpoint, seed=100000)
+    attention = attention_for_run(checkpoint)
     fig = attention_figure(attention)

@@ -16,6 +16,7 @@ os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
 from collections.abc import Sequence  # noqa: E402
 
 from sim_envs.env import SimEnv, TaskSpec  # noqa: E402
+from sim_envs.scene import CONTROL_HZ  # noqa: E402
 from sim_envs.task import Task  # noqa: E402
 from sim_envs.tasks import TASKS, available_tasks, get_task_class  # noqa: E402
 
@@ -24,7 +25,7 @@ def make_env(
     task: str,
     image_size: tuple[int, int] | Sequence[int] = (480, 640),
     cameras: Sequence[str] | None = None,
-    policy_hz: int = 50,
+    policy_hz: int = CONTROL_HZ,
     render: bool = True,
     **kwargs,
 ) -> SimEnv:

@@ -25,7 +25,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-EVAL_SEED_START = 100_000
+from act_iace.data.aloha import CONTROL_HZ, EVAL_SEED_START, STATE_DIM
 
 
 @dataclass
@@ -65,7 +65,10 @@ def is_valid_episode(path: Path, length: int, cameras: list[str]) -> bool:
     """Cheap structural check of a finished file (writes are atomic, so a present file is complete)."""
     try:
         with h5py.File(path, "r") as f:
-            if f["/observations/qpos"].shape != (length, 14) or f["/action"].shape != (length, 14):
+            if f["/observations/qpos"].shape != (length, STATE_DIM) or f["/action"].shape != (
+                length,
+                STATE_DIM,
+            ):
                 return False
             if "success" not in f.attrs:
                 return False
@@ -85,7 +88,7 @@ def _record_one(env, cfg: RecordConfig, i: int) -> dict:
         if ep.success:
             break
     attrs = {
-        "fps": 50,
+        "fps": CONTROL_HZ,
         "task": cfg.task,
         "seed": int(ep.seed),
         "success": bool(ep.success),

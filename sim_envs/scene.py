@@ -24,15 +24,16 @@ import xml.etree.ElementTree as ET
 import mujoco
 import numpy as np
 
+from act_iace.data.aloha import CAMERAS, CONTROL_HZ
+
+__all__ = ["CAMERAS", "CONTROL_HZ"]  # re-exported: sim_envs modules import them from here
 SIDES = ("left", "right")
 ARM_JOINTS = ("waist", "shoulder", "elbow", "forearm_roll", "wrist_angle", "wrist_rotate")
-CAMERAS = ("cam_high", "cam_low", "cam_left_wrist", "cam_right_wrist")
 START_ARM_QPOS = (0.0, -0.96, 1.16, 0.0, -0.3, 0.0)  # ACT's sim start pose, per arm
 START_GRIPPER = 0.1  # normalised, nearly closed as in ACT
 FINGER_CLOSED = 0.01844
 FINGER_OPEN = 0.05800
 TABLE_GEOM = "table"
-CONTROL_HZ = 50
 PHYSICS_TIMESTEP = 0.002
 
 # Servo tuning: (kp, kv, forcerange) per arm joint. Stiffer than ACT's MJCF on the wrist, with gravity

@@ -1,11 +1,14 @@
-"""Evaluation benchmark: rollout episodes/min with 2 workers vs 1, and per-step policy latency per model.
+"""Evaluation benchmark: rollout episodes/min per frame pipeline and worker count, and per-step latency.
 
-    python -m act_iace.bench eval [--episodes 6] [--max-steps 100] [--latency-configs paper,cpu]
-                                  [--device cuda]
+    python -m act_iace.bench eval [--episodes 6] [--max-steps 100] [--workers 1,2]
+                                  [--source-size 240,320] [--latency-configs paper,cpu] [--device cuda]
 
-Throughput: the same tiny run (random `cpu`-profile weights: speed does not depend on success) is
-evaluated on `--task` with 1 and then 2 worker processes, same seeds and steps; ratio = 2 / 1, both
-including worker start-up and in steady state (workers x 60 / mean episode wall time).
+Throughput: the same checkpoint (random `cpu`-profile weights: speed does not depend on success) is
+evaluated on `--task`, same seeds and steps, with each frame pipeline: `native` renders at the policy's
+image size (what evaluation did before frame parity), `parity` renders at `--source-size` and makes
+each frame as the training cache did (JPEG q90 round trip, area resize). Ratios: parity / native at
+each worker count, and 2 / 1 workers, both including worker start-up and in steady state
+(workers x 60 / mean episode wall time).
 Latency: `Policy.select_action` at batch 1 in temporal-ensembling mode (forward + ensembling), per model,
 at the paper config (hidden 512, ff 3200, chunk 100, 4 cameras 480x640) and the `cpu` profile (hidden 256,
 ff 1024, chunk 50, 3 cameras 96x128); real time at 25 Hz means < 40 ms per step. Prints one JSON object.
@@ -21,9 +24,9 @@ from pathlib import Path
 
 import numpy as np
 import torch
-import yaml
 
 from act_iace.data.normalize import NormStats
+from act_iace.data.observation import ObservationSpec
 from act_iace.evaluation.latency import summarize_ms
 from act_iace.evaluation.rollout import EvalSettings, evaluate
 from act_iace.models import MODELS, ModelConfig
@@ -71,37 +74,50 @@ def latency(name: str, config: str, steps: int, device: str) -> dict:
     return summarize_ms(times)
 
 
-def _bench_run(root: Path, task: str, hw: tuple[int, int]) -> Path:
-    run = root / f"bench_act_{task}_s0"
+def _bench_checkpoint(root: Path, task: str, hw: tuple[int, int], source: tuple[int, int] | None) -> Path:
     policy, cams, _ = _policy("act", "cpu", "cpu")
-    policy.save(run / "checkpoints" / "best")
-    task_cfg = {"name": task, "kind": "anchor", "cameras": cams, "image_size": list(hw), "stride": 2}
-    (run / "config.yaml").write_text(yaml.safe_dump({"model": {"name": "act"}, "task": task_cfg, "seed": 0}))
-    return run
+    jpeg = None if source is None else 90
+    policy.observation = ObservationSpec(task, tuple(cams), hw, source_size=source, jpeg_quality=jpeg)
+    return policy.save(root / ("native" if source is None else "parity"))
 
 
-def throughput(task: str, episodes: int, max_steps: int, hw: tuple[int, int]) -> dict:
-    out = {}
+def _timed_eval(checkpoint: Path, episodes: int, max_steps: int, workers: int) -> dict:
+    s = EvalSettings(episodes=episodes, workers=workers, videos=0, max_steps=max_steps, fresh=True,
+                     checkpoint=str(checkpoint))  # fmt: skip
+    t0 = time.perf_counter()
+    res = evaluate(None, s, log=lambda *_: None)
+    wall = time.perf_counter() - t0
+    lines = (checkpoint / "eval" / "episodes.jsonl").read_text().splitlines()
+    ep_wall = float(np.mean([json.loads(x)["wall_s"] for x in lines]))
+    return {
+        "episodes_per_min": round(60 * episodes / wall, 3),  # includes worker start-up
+        # steady state: every worker busy, start-up excluded
+        "steady_episodes_per_min": round(60 * workers / ep_wall, 3),
+        "episode_wall_s": round(ep_wall, 3),
+        "wall_s": round(wall, 2),
+        "policy_latency_ms": res["latency_ms"],
+    }
+
+
+def throughput(
+    task: str, episodes: int, max_steps: int, hw: tuple[int, int], source: tuple[int, int], workers: list[int]
+) -> dict:
+    out: dict = {}
     with tempfile.TemporaryDirectory() as tmp:
-        run = _bench_run(Path(tmp), task, hw)
-        for workers in (1, 2):
-            s = EvalSettings(episodes=episodes, workers=workers, videos=0, max_steps=max_steps, fresh=True)
-            t0 = time.perf_counter()
-            res = evaluate(run, s, log=lambda *_: None)
-            wall = time.perf_counter() - t0
-            lines = (run / "eval" / "episodes.jsonl").read_text().splitlines()
-            ep_wall = float(np.mean([json.loads(x)["wall_s"] for x in lines]))
-            out[f"workers_{workers}"] = {
-                "episodes_per_min": round(60 * episodes / wall, 3),  # includes worker start-up
-                # steady state: every worker busy, start-up excluded
-                "steady_episodes_per_min": round(60 * workers / ep_wall, 3),
-                "episode_wall_s": round(ep_wall, 3),
-                "wall_s": round(wall, 2),
-                "policy_latency_ms": res["latency_ms"],
-            }
-    w1, w2 = out["workers_1"], out["workers_2"]
-    out["ratio_2_vs_1"] = round(w2["episodes_per_min"] / w1["episodes_per_min"], 3)
-    out["steady_ratio_2_vs_1"] = round(w2["steady_episodes_per_min"] / w1["steady_episodes_per_min"], 3)
+        for pipeline, src in (("native", None), ("parity", source)):
+            ckpt = _bench_checkpoint(Path(tmp), task, hw, src)
+            for w in workers:
+                out[f"{pipeline}_workers_{w}"] = _timed_eval(ckpt, episodes, max_steps, w)
+    for w in workers:
+        n, p = out[f"native_workers_{w}"], out[f"parity_workers_{w}"]
+        out[f"parity_vs_native_workers_{w}"] = round(p["episodes_per_min"] / n["episodes_per_min"], 3)
+        out[f"steady_parity_vs_native_workers_{w}"] = round(
+            p["steady_episodes_per_min"] / n["steady_episodes_per_min"], 3
+        )
+    if {1, 2} <= set(workers):
+        for pipeline in ("native", "parity"):
+            w1, w2 = out[f"{pipeline}_workers_1"], out[f"{pipeline}_workers_2"]
+            out[f"{pipeline}_ratio_2_vs_1"] = round(w2["episodes_per_min"] / w1["episodes_per_min"], 3)
     return out
 
 
@@ -111,6 +127,8 @@ def main(argv: list[str]) -> None:
     ap.add_argument("--episodes", type=int, default=6)
     ap.add_argument("--max-steps", type=int, default=100, help="policy steps per episode (25 Hz)")
     ap.add_argument("--image-size", default="96,128")
+    ap.add_argument("--source-size", default="240,320", help="H,W the parity pipeline renders at")
+    ap.add_argument("--workers", default="1,2", help="comma list of eval worker counts")
     ap.add_argument("--latency-configs", default="paper,cpu", help="comma list of paper,cpu; empty = skip")
     ap.add_argument("--latency-steps", type=int, default=10)
     ap.add_argument("--models", default=",".join(MODELS))
@@ -122,9 +140,11 @@ def main(argv: list[str]) -> None:
     hw = tuple(int(x) for x in args.image_size.split(","))
     result: dict = {"benchmark": "eval", "torch_threads": torch.get_num_threads(), "device": args.device}
     if not args.skip_throughput:
-        tp = throughput(args.task, args.episodes, args.max_steps, hw)
+        src = tuple(int(x) for x in args.source_size.split(","))
+        workers = [int(w) for w in args.workers.split(",")]
+        tp = throughput(args.task, args.episodes, args.max_steps, hw, src, workers)
         result["throughput"] = {"task": args.task, "episodes": args.episodes, "max_steps": args.max_steps,
-                                "image_size": list(hw), **tp}  # fmt: skip
+                                "image_size": list(hw), "source_size": list(src), **tp}  # fmt: skip
     if args.threads:
         torch.set_num_threads(args.threads)
         result["latency_threads"] = args.threads

@@ -37,10 +37,10 @@ from torch.utils.flop_counter import FlopCounterMode
 
 from act_iace.config import TaskConfig, TrainConfig
 from act_iace.data.episode import write_episode
-from act_iace.models import ModelConfig, build_model, gaussian_kl
+from act_iace.models import MODELS, ModelConfig, build_model, gaussian_kl
 from act_iace.training.distributed import DistContext
 from act_iace.training.optim import OptimConfig
-from act_iace.training.run_config import RunConfig, needs_wrist_cameras
+from act_iace.training.run_config import RunConfig
 from act_iace.training.run_dir import RunDir
 from act_iace.training.trainer import Trainer
 
@@ -185,7 +185,7 @@ class OurLoop:
     def __init__(
         self, model: str, cache: bool, data_dir: Path, run_dir: Path, args: argparse.Namespace
     ) -> None:
-        cameras = ["cam_left_wrist", "cam_right_wrist"] if needs_wrist_cameras(model) else ["cam_high"]
+        cameras = ["cam_left_wrist", "cam_right_wrist"] if MODELS[model].needs_wrist_cameras else ["cam_high"]
         torch.manual_seed(0)
         cfg = RunConfig(
             model=ModelConfig(

@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from act_iace.data.aloha import STATE_DIM
 from act_iace.data.downsample import downsample_indices
 from act_iace.data.episode import EpisodeReader
 from act_iace.data.errors import EpisodeFormatError
@@ -52,6 +53,8 @@ class EpisodeCache:
     action: np.ndarray  # (F, D) float32, aligned action (downsample rule)
     offsets: np.ndarray  # (E + 1,) int64
     episode_attrs: list[dict[str, Any]] = field(default_factory=list)
+    source_size: tuple[int, int] | None = None  # (H, W) every camera of every episode was recorded at
+    jpeg_quality: int | None = None  # the files' JPEG quality; None: raw frames
     memmap_path: Path | None = None
     memmap_dir_owned: bool = False  # the memmap's directory is a temporary one made by `build`
     build_seconds: float = 0.0
@@ -86,7 +89,7 @@ class EpisodeCache:
         cameras: Sequence[str],
         image_size: tuple[int, int],
         stride: int = 2,
-        state_dim: int | None = 14,
+        state_dim: int | None = STATE_DIM,
         memory_budget_bytes: int = DEFAULT_MEMORY_BUDGET,
         cache_dir: str | Path | None = None,
         workers: int = 2,
@@ -106,8 +109,17 @@ class EpisodeCache:
             raise ValueError("cameras: at least one camera is required")
         height, width = (int(image_size[0]), int(image_size[1]))
         qpos, action, attrs, obs_indices = [], [], [], []
+        recipe: tuple | None = None  # (source (H, W), JPEG quality): how the frames were made
         for path in paths:  # pass 1: low-dim data and structure of every file, before any big allocation
             with EpisodeReader(path, cameras, state_dim) as ep:
+                for cam in cameras:
+                    made = (ep.image_shape(cam)[:2], ep.jpeg_quality(cam))
+                    if recipe is not None and made != recipe:
+                        raise EpisodeFormatError(
+                            path, f"/observations/images/{cam}", f"frames are (size, JPEG quality) {made}, "
+                            f"earlier ones {recipe}: one policy needs one frame source"
+                        )  # fmt: skip
+                    recipe = made
                 obs_idx, act_idx = downsample_indices(ep.length, stride)
                 if obs_idx.size == 0:
                     raise EpisodeFormatError(
@@ -145,6 +157,8 @@ class EpisodeCache:
             action=np.concatenate(action),
             offsets=offsets,
             episode_attrs=attrs,
+            source_size=recipe[0],
+            jpeg_quality=recipe[1],
             memmap_path=memmap_path,
             memmap_dir_owned=memmap_dir_owned,
         )

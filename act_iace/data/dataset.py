@@ -16,6 +16,7 @@ import numpy as np
 import torch
 from torch.utils.data import Dataset
 
+from act_iace.data.aloha import STATE_DIM
 from act_iace.data.cache import DEFAULT_MEMORY_BUDGET, EpisodeCache
 from act_iace.data.episode import list_episodes
 from act_iace.data.errors import EpisodeFormatError
@@ -110,7 +111,7 @@ def build_datasets(
     val_fraction: float = 0.1,
     seed: int = 0,
     *,
-    state_dim: int | None = 14,
+    state_dim: int | None = STATE_DIM,
     std_min: float = 1e-2,
     split: Split | None = None,
     max_episodes: int | None = None,

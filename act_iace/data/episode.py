@@ -20,6 +20,7 @@ import h5py
 import numpy as np
 
 from act_iace.data import jpeg
+from act_iace.data.aloha import STATE_DIM
 from act_iace.data.errors import EpisodeFormatError
 from act_iace.data.frames import FrameSource
 
@@ -84,7 +85,9 @@ class EpisodeReader:
     `frames` raises on a frame that does not decode.
     """
 
-    def __init__(self, path: str | Path, cameras: Sequence[str] | None = None, state_dim: int | None = 14):
+    def __init__(
+        self, path: str | Path, cameras: Sequence[str] | None = None, state_dim: int | None = STATE_DIM
+    ):
         self.path = Path(path)
         if not self.path.is_file():
             raise EpisodeFormatError(self.path, "/", "file does not exist")
@@ -198,6 +201,10 @@ class EpisodeReader:
         """Native (H, W, 3) of camera ``cam`` (decodes frame 0 of a compressed camera)."""
         return self._sources[cam].shape()
 
+    def jpeg_quality(self, cam: str) -> int | None:
+        """JPEG quality camera ``cam`` was stored at (from frame 0); None for raw frames."""
+        return self._sources[cam].jpeg_quality()
+
     def frames(
         self,
         cam: str,
@@ -216,7 +223,7 @@ class EpisodeReader:
 def read_episode(
     path: str | Path,
     cameras: Sequence[str] | None = None,
-    state_dim: int | None = 14,
+    state_dim: int | None = STATE_DIM,
     *,
     image_size: tuple[int, int] | None = None,
 ) -> Episode:

@@ -12,6 +12,7 @@ from act_iace.data import jpeg
 from act_iace.data.errors import EpisodeFormatError
 
 _BLOCK = 64  # frames read from HDF5 per slice: bounds memory when a camera is read whole
+RESIZE = "area"  # the one resize method (cv2.INTER_AREA); recorded in a policy's ObservationSpec
 
 
 def resize_frame(frame: np.ndarray, image_size: tuple[int, int] | None) -> np.ndarray:
@@ -39,6 +40,10 @@ class FrameSource:
         if self._shape is None:
             self._shape = self._decode(self._slice(0, 1)[0], 0).shape
         return self._shape
+
+    def jpeg_quality(self) -> int | None:
+        """The JPEG quality frame 0 was written with (None for raw frames)."""
+        return jpeg.quality_of(self._slice(0, 1)[0]) if self._compressed else None
 
     def _slice(self, start: int, stop: int) -> np.ndarray:
         try:

@@ -40,3 +40,26 @@ def decode_row(row: np.ndarray) -> np.ndarray | None:
     except cv2.error:
         return None
     return img
+
+
+# libjpeg's standard luminance quantisation table (any order: only its multiset is compared).
+_LUMA = np.array([16, 11, 10, 16, 24, 40, 51, 61, 12, 12, 14, 19, 26, 58, 60, 55, 14, 13, 16, 24, 40, 57,
+                  69, 56, 14, 17, 22, 29, 51, 87, 80, 62, 18, 22, 37, 56, 68, 109, 103, 77, 24, 35, 55, 64,
+                  81, 104, 113, 92, 49, 64, 78, 87, 103, 121, 120, 101, 72, 92, 95, 98, 112, 100,
+                  103, 99])  # fmt: skip
+
+
+def _scaled_luma(quality: int) -> np.ndarray:
+    scale = 5000 // quality if quality < 50 else 200 - 2 * quality
+    return np.sort(np.clip((_LUMA * scale + 50) // 100, 1, 255))
+
+
+def quality_of(row: np.ndarray) -> int | None:
+    """The libjpeg quality (1-100) whose luminance table is nearest the row's first 8-bit DQT table;
+    None when the row holds no such table. Exact for files written by cv2 / libjpeg."""
+    data = np.ascontiguousarray(row).tobytes()
+    at = data.find(b"\xff\xdb")
+    if at < 0 or len(data) < at + 69 or data[at + 4] >> 4:  # no table, or a 16-bit one
+        return None
+    table = np.sort(np.frombuffer(data[at + 5 : at + 69], dtype=np.uint8).astype(np.int64))
+    return min(range(1, 101), key=lambda q: (int(np.abs(_scaled_luma(q) - table).sum()), -q))

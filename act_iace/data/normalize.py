@@ -1,4 +1,8 @@
-"""Normalisation statistics for state and actions: mean and (floored) std over the training episodes."""
+"""Normalisation statistics for state and actions: mean and (floored) std over the training episodes.
+
+Applying them is the policy's job (`act_iace.policy.Policy.normalize_*`, on tensors); this module only
+computes, saves and loads them.
+"""
 
 from __future__ import annotations
 
@@ -50,16 +54,6 @@ class NormStats:
             std_min=float(std_min),
             count=int(q.shape[0]),
         )
-
-    def normalize_qpos(self, qpos: np.ndarray) -> np.ndarray:
-        """``(..., D) -> (..., D)``: ``(qpos - mean) / std``."""
-        return (qpos - self.qpos_mean) / self.qpos_std
-
-    def normalize_action(self, action: np.ndarray) -> np.ndarray:
-        return (action - self.action_mean) / self.action_std
-
-    def unnormalize_action(self, action: np.ndarray) -> np.ndarray:
-        return action * self.action_std + self.action_mean
 
     def to_dict(self) -> dict:
         return {

@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from act_iace.data.aloha import STATE_DIM
 from act_iace.data.episode import EpisodeReader, list_episodes
 from act_iace.data.errors import EpisodeFormatError
 
@@ -15,7 +16,10 @@ _DECODE_BLOCK = 64  # frames decoded at a time when validating (bounded memory)
 
 
 def episode_summary(
-    path: str | Path, cameras: Sequence[str] | None = None, state_dim: int | None = 14, decode: bool = False
+    path: str | Path,
+    cameras: Sequence[str] | None = None,
+    state_dim: int | None = STATE_DIM,
+    decode: bool = False,
 ) -> dict[str, Any]:
     """Metadata of one episode; ``decode=True`` also decodes every frame (full validation)."""
     with EpisodeReader(path, cameras, state_dim) as ep:
@@ -41,7 +45,10 @@ def episode_summary(
 
 
 def summarize(
-    path: str | Path, cameras: Sequence[str] | None = None, state_dim: int | None = 14, decode: bool = False
+    path: str | Path,
+    cameras: Sequence[str] | None = None,
+    state_dim: int | None = STATE_DIM,
+    decode: bool = False,
 ) -> dict[str, Any]:
     """Summary of a file or of every ``episode_*.hdf5`` in a directory; the first bad file raises.
 

@@ -15,6 +15,8 @@ from typing import Any
 import numpy as np
 import torch
 
+from act_iace.data.aloha import EVAL_SEED_START
+
 SEGMENTS = ("left", "right", "global")
 
 
@@ -82,39 +84,37 @@ def attention_from_checkpoint(checkpoint_dir: str | Path, obs: dict[str, Any]) -
     return iace_attention(policy.model, policy.normalize_qpos(qpos), images)
 
 
-def attention_for_run(checkpoint_dir: str | Path, seed: int = 100000) -> IACEAttention:
-    """IACE attention of a checkpoint (``<run>/checkpoints/<name>``) on its task's first observation."""
-    checkpoint_dir = Path(checkpoint_dir)
-    return attention_from_checkpoint(checkpoint_dir, env_observation(checkpoint_dir.parents[1], seed))
+def attention_for_run(checkpoint_dir: str | Path, seed: int = EVAL_SEED_START) -> IACEAttention:
+    """IACE attention of a checkpoint on its task's first observation at env `seed`."""
+    return attention_from_checkpoint(checkpoint_dir, env_observation(checkpoint_dir, seed))
 
 
 def pick_attention_run(records: Any, checkpoint: str = "best") -> Path | None:
-    """The first run (by path) of an ``iace_*`` model that has ``checkpoints/<checkpoint>``; None if none."""
+    """The first run (by path) of a model with an IACE that has ``checkpoints/<checkpoint>``; None if none."""
+    from act_iace.models import MODELS
+
     for rec in records:
         model = (rec.run or {}).get("model") or (rec.result.model if rec.result else None)
-        if (
-            model
-            and model.startswith("iace")
-            and (rec.path / "checkpoints" / checkpoint / "policy.json").is_file()
-        ):
+        found = (rec.path / "checkpoints" / checkpoint / "policy.json").is_file()
+        if model in MODELS and MODELS[model].use_iace and found:
             return rec.path / "checkpoints" / checkpoint
     return None
 
 
-def env_observation(run_dir: str | Path, seed: int = 100000) -> dict[str, Any]:
-    """The first observation of the run's task env at ``seed``, as ``select_action`` takes it:
-    ``{"qpos": (D,), "images": (N, 3, H, W) uint8}`` in the run's camera order."""
+def env_observation(checkpoint_dir: str | Path, seed: int = EVAL_SEED_START) -> dict[str, Any]:
+    """The first observation of the checkpoint's task env at ``seed``, made as evaluation makes it and
+    as ``select_action`` takes it: ``{"qpos": (D,), "images": (N, 3, H, W) uint8}``."""
     # Import the policy stack (torchvision pulls in triton's LLVM) before any EGL/llvmpipe context
     # exists: the other order segfaults on Mesa machines (seen here with torch 2.14 + mujoco 3.8).
     import act_iace.policy  # noqa: F401
-    import sim_envs
-    from act_iace.evaluation.run_spec import load_run_spec
+    from act_iace.evaluation.checkpoints import load_target
+    from act_iace.evaluation.rollout import make_env, policy_frames
 
-    spec = load_run_spec(run_dir)
-    env = sim_envs.make_env(spec.task, image_size=tuple(spec.image_size), cameras=spec.cameras, render=True)
+    spec = load_target(checkpoint_dir).observation
+    env = make_env(spec)
     try:
         obs = env.reset(seed)
     finally:
         env.close()
-    images = np.stack([obs["images"][c] for c in spec.cameras]).transpose(0, 3, 1, 2)
+    images = policy_frames(obs, spec).transpose(0, 3, 1, 2)
     return {"qpos": np.asarray(obs["qpos"], dtype=np.float32), "images": np.ascontiguousarray(images)}

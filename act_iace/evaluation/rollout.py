@@ -1,8 +1,11 @@
 """Roll a trained policy out in its task's sim env and write ``eval/eval_results.json``.
 
-One episode per env seed (``seed_start`` up, skipping any seed the training demos were recorded with),
-at the training rate (policy_hz = 50 / stride), in worker processes that each load the policy and build
-their own env. Finished episodes are appended to ``eval/episodes.jsonl`` as they arrive, so an
+Everything comes from the checkpoint (`checkpoints.load_target`): the task, cameras and rate, and how
+frames are made. The env renders at the training frames' source size and each frame goes through the
+policy's `ObservationSpec.make_frame` (JPEG round trip, area resize), so the policy sees frames made
+like its training frames. One episode per env seed (``seed_start`` up, skipping any seed the training
+demos were recorded with), at the training rate, in worker processes that each load the policy and
+build their own env. Finished episodes are appended to ``eval/episodes.jsonl`` as they arrive, so an
 interrupted evaluation resumes where it stopped.
 """
 
@@ -21,12 +24,13 @@ from typing import Any
 import numpy as np
 
 from act_iace.atomic import atomic_write_json
+from act_iace.data.aloha import EVAL_SEED_START
+from act_iace.data.observation import ObservationSpec
+from act_iace.evaluation.checkpoints import EvalTarget, checkpoint_dir, load_target
 from act_iace.evaluation.latency import summarize_ms
-from act_iace.evaluation.run_spec import RunSpec, load_run_spec
 from act_iace.evaluation.video import tile_frames, write_mp4
 
 MODES = ("ensemble", "chunk")  # the names of act_iace.policy.ExecutionConfig
-CHECKPOINTS = ("best", "last", "top")  # top: the best-scoring of checkpoints/top/ (rank by success)
 
 
 @dataclass
@@ -40,8 +44,8 @@ class EvalSettings:
     workers: int = 2
     threads: int = 1
     videos: int = 2
-    checkpoint: str = "best"
-    seed_start: int = 100000
+    checkpoint: str = "best"  # best | last | top (of run_dir), or a checkpoint directory
+    seed_start: int = EVAL_SEED_START
     device: str = "cpu"
     max_steps: int | None = None  # cap on policy steps per episode (tests, demos); None = the task's length
     fresh: bool = False  # discard episodes.jsonl of an earlier evaluation instead of resuming it
@@ -53,8 +57,6 @@ class EvalSettings:
                 raise ValueError(f"eval.{key}: must be a positive integer, got {v!r}")
         if self.mode not in MODES:
             raise ValueError(f"eval.mode: unknown {self.mode!r}; known: {', '.join(MODES)}")
-        if self.checkpoint not in CHECKPOINTS:
-            raise ValueError(f"eval.checkpoint: unknown {self.checkpoint!r}; known: {', '.join(CHECKPOINTS)}")
         if self.k < 0:
             raise ValueError(f"eval.k: must be >= 0, got {self.k!r}")
         for key in ("chunk_steps", "max_steps"):
@@ -86,21 +88,34 @@ def eval_seeds(settings: EvalSettings, train_seeds: set[int]) -> list[int]:
     return seeds
 
 
-def _obs_batch(obs: dict[str, Any], cameras: list[str]) -> dict[str, Any]:
-    import torch
-
-    missing = [c for c in cameras if c not in obs["images"]]
+def policy_frames(obs: dict[str, Any], spec: ObservationSpec) -> np.ndarray:
+    """An env observation's images -> ``(N, H, W, 3) uint8`` in `spec`'s camera order, made by `spec`."""
+    missing = [c for c in spec.cameras if c not in obs["images"]]
     if missing:
         raise KeyError(f"env observation: images: cameras {missing} missing; got {sorted(obs['images'])}")
-    images = np.stack([obs["images"][c] for c in cameras])  # (N, H, W, 3)
+    return np.stack([spec.make_frame(obs["images"][c]) for c in spec.cameras])
+
+
+def make_env(spec: ObservationSpec) -> Any:
+    """The sim env of `spec`'s task, rendering at the training frames' source size, at the policy rate."""
+    import sim_envs
+
+    return sim_envs.make_env(
+        spec.task, image_size=spec.render_size, cameras=spec.cameras, policy_hz=spec.policy_hz
+    )
+
+
+def _obs_batch(images: np.ndarray, qpos: np.ndarray) -> dict[str, Any]:
+    import torch
+
     return {
-        "qpos": torch.as_tensor(np.asarray(obs["qpos"], dtype=np.float32))[None],
+        "qpos": torch.as_tensor(np.asarray(qpos, dtype=np.float32))[None],
         "images": torch.from_numpy(np.ascontiguousarray(images.transpose(0, 3, 1, 2)))[None],
     }
 
 
 def run_episode(
-    policy: Any, env: Any, seed: int, spec: RunSpec, settings: EvalSettings, video: Path | None
+    policy: Any, env: Any, seed: int, spec: ObservationSpec, settings: EvalSettings, video: Path | None
 ) -> dict[str, Any]:
     """One rollout; returns the per-episode record (stages, success, steps, per-step latency)."""
     import torch
@@ -116,11 +131,12 @@ def run_episode(
     info: dict[str, Any] = {"stages": {s: False for s in env.spec.stages}, "success": False}
     steps = 0
     for _ in range(n_steps):
+        images = policy_frames(obs, spec)
         if video is not None:
-            frames.append(tile_frames([obs["images"][c] for c in spec.cameras]))
+            frames.append(tile_frames(list(images)))
         t0 = time.perf_counter()
         with torch.inference_mode():
-            action = policy.select_action(_obs_batch(obs, spec.cameras))
+            action = policy.select_action(_obs_batch(images, obs["qpos"]))
         action = np.asarray(torch.as_tensor(action).reshape(-1).cpu(), dtype=np.float64)
         latency.append((time.perf_counter() - t0) * 1e3)
         obs, info = env.step(action)
@@ -128,7 +144,7 @@ def run_episode(
         if info["success"]:  # stages are latched: nothing can change after success
             break
     if video is not None:
-        frames.append(tile_frames([obs["images"][c] for c in spec.cameras]))
+        frames.append(tile_frames(list(policy_frames(obs, spec))))
         write_mp4(video, frames, fps=spec.policy_hz)
     return {
         "seed": seed,
@@ -150,17 +166,11 @@ def load_policy(checkpoint_dir: Path, settings: EvalSettings) -> Any:
     return Policy.load(checkpoint_dir, map_location=settings.device, execution=ex).eval()
 
 
-def _open_episode_runner(spec: RunSpec, settings: EvalSettings, checkpoint_dir: Path) -> tuple[Any, Any]:
+def _open_episode_runner(target: EvalTarget, settings: EvalSettings) -> tuple[Any, Any]:
     import torch
 
-    import sim_envs
-
     torch.set_num_threads(settings.threads)
-    policy = load_policy(checkpoint_dir, settings)
-    env = sim_envs.make_env(
-        spec.task, image_size=tuple(spec.image_size), cameras=spec.cameras, policy_hz=spec.policy_hz
-    )
-    return policy, env
+    return load_policy(target.checkpoint_dir, settings), make_env(target.observation)
 
 
 def _close(env: Any) -> None:
@@ -169,16 +179,16 @@ def _close(env: Any) -> None:
         close()
 
 
-def _worker(spec: RunSpec, settings: EvalSettings, checkpoint_dir: Path, jobs: Any, results: Any) -> None:
+def _worker(target: EvalTarget, settings: EvalSettings, jobs: Any, results: Any) -> None:
     try:
-        policy, env = _open_episode_runner(spec, settings, checkpoint_dir)
+        policy, env = _open_episode_runner(target, settings)
         try:
             while True:
                 job = jobs.get()
                 if job is None:
                     break
                 seed, video = job
-                results.put(("ok", run_episode(policy, env, seed, spec, settings, video)))
+                results.put(("ok", run_episode(policy, env, seed, target.observation, settings, video)))
         finally:
             _close(env)
     except BaseException as e:  # report to the parent instead of dying silently
@@ -212,20 +222,20 @@ def _append(path: Path, rec: dict[str, Any]) -> None:
         os.fsync(f.fileno())
 
 
-def evaluate(run_dir: str | Path, settings: EvalSettings, log: Any = print) -> dict[str, Any]:
-    """Evaluate one run directory; returns (and writes) the ``eval_results.json`` document."""
-    spec = load_run_spec(run_dir)
-    checkpoint_dir = spec.checkpoint_dir(settings.checkpoint)  # fail now, not in a worker
-    out = spec.run_dir / "eval"
+def evaluate(run_dir: str | Path | None, settings: EvalSettings, log: Any = print) -> dict[str, Any]:
+    """Evaluate `settings.checkpoint` (a name in `run_dir`, or a directory); returns (and writes) the
+    ``eval_results.json`` document, into ``<run_dir>/eval/`` or, without a run, ``<checkpoint>/eval/``."""
+    target = load_target(checkpoint_dir(run_dir, settings.checkpoint))  # fail now, not in a worker
+    spec = target.observation
+    out = (target.checkpoint_dir if run_dir is None else Path(run_dir)) / "eval"
     out.mkdir(exist_ok=True)
     episodes_file = out / "episodes.jsonl"
     if settings.fresh and episodes_file.exists():
         episodes_file.unlink()
-    train_seeds = spec.train_seeds()
-    seeds = eval_seeds(settings, train_seeds or set())
+    seeds = eval_seeds(settings, target.demo_seeds or set())
     done = _read_episodes(episodes_file, settings)
     todo = [(i, s) for i, s in enumerate(seeds) if s not in done]
-    log(f"eval {spec.run_dir.name}: {len(seeds)} episodes ({len(seeds) - len(todo)} already done), "
+    log(f"eval {target.checkpoint_dir}: {len(seeds)} episodes ({len(seeds) - len(todo)} already done), "
         f"{settings.workers} worker(s), {spec.policy_hz} Hz, {settings.mode}")  # fmt: skip
     jobs = [
         (s, out / "videos" / f"episode_{i:03d}_seed{s}.mp4" if i < settings.videos else None) for i, s in todo
@@ -238,39 +248,39 @@ def evaluate(run_dir: str | Path, settings: EvalSettings, log: Any = print) -> d
         log(f"  seed {rec['seed']}: success={rec['success']} stages={rec['stages']} steps={rec['steps']}")
 
     if jobs and settings.workers == 1:
-        policy, env = _open_episode_runner(spec, settings, checkpoint_dir)
+        policy, env = _open_episode_runner(target, settings)
         try:
             for seed, video in jobs:
                 record(run_episode(policy, env, seed, spec, settings, video))
         finally:
             _close(env)
     elif jobs:
-        _run_parallel(spec, settings, checkpoint_dir, jobs, record)
+        _run_parallel(target, settings, jobs, record)
     wall = time.perf_counter() - t0
-    results = summarize(spec, settings, seeds, done, train_seeds)
+    results = summarize(target, settings, seeds, done)
     results["wall_s"] = round(wall, 2)
     results["episodes_per_min"] = round(60 * len(jobs) / wall, 3) if jobs and wall > 0 else None
     atomic_write_json(out / "eval_results.json", results, indent=1)
     return results
 
 
-def success_rate(run_dir: str | Path, checkpoint_dir: str | Path, settings: EvalSettings) -> tuple[int, int]:
-    """(successes, episodes) of `checkpoint_dir` (any policy checkpoint of the run at `run_dir`) over
-    `settings.episodes` seeds from `settings.seed_start`, skipping the demos' seeds.
+def success_rate(checkpoint: str | Path, settings: EvalSettings) -> tuple[int, int]:
+    """(successes, episodes) of the policy checkpoint directory `checkpoint` over `settings.episodes`
+    seeds from `settings.seed_start`, skipping the demos' seeds.
 
     Always in `settings.workers` spawned processes, so the caller's RNG streams, torch threads and GL
     state are untouched (a training run calls this between steps). Writes nothing: no episode records,
     no videos; the caller keeps the score.
     """
-    spec = load_run_spec(run_dir)
-    seeds = eval_seeds(settings, spec.train_seeds() or set())
+    target = load_target(checkpoint)
+    seeds = eval_seeds(settings, target.demo_seeds or set())
     recs: dict[int, dict[str, Any]] = {}
     jobs = [(s, None) for s in seeds]
-    _run_parallel(spec, settings, Path(checkpoint_dir), jobs, lambda r: recs.update({r["seed"]: r}))
+    _run_parallel(target, settings, jobs, lambda r: recs.update({r["seed"]: r}))
     return sum(bool(r["success"]) for r in recs.values()), len(recs)
 
 
-def _run_parallel(spec, settings, checkpoint_dir, jobs, on_result) -> None:
+def _run_parallel(target: EvalTarget, settings: EvalSettings, jobs: list, on_result: Any) -> None:
     """Run `jobs` ((seed, video path | None)) in spawned workers; `on_result(record)` as each finishes."""
     ctx = mp.get_context("spawn")  # fork after torch/EGL initialisation is unsafe
     job_q, res_q = ctx.Queue(), ctx.Queue()
@@ -279,7 +289,7 @@ def _run_parallel(spec, settings, checkpoint_dir, jobs, on_result) -> None:
     n = min(settings.workers, len(jobs))
     for _ in range(n):
         job_q.put(None)
-    args = (spec, settings, checkpoint_dir, job_q, res_q)
+    args = (target, settings, job_q, res_q)
     procs = [ctx.Process(target=_worker, args=args, daemon=True) for _ in range(n)]
     for p in procs:
         p.start()
@@ -303,26 +313,30 @@ def _run_parallel(spec, settings, checkpoint_dir, jobs, on_result) -> None:
                 p.terminate()
 
 
-def summarize(spec: RunSpec, settings: EvalSettings, seeds: list[int], done: dict[int, dict[str, Any]],
-              train_seeds: set[int] | None) -> dict[str, Any]:  # fmt: skip
+def summarize(target: EvalTarget, settings: EvalSettings, seeds: list[int], done: dict[int, dict[str, Any]],
+              ) -> dict[str, Any]:  # fmt: skip
     """The ``eval_results.json`` document over ``seeds`` (all of which must be in ``done``)."""
+    from sim_envs import get_task_class  # the task's kind and stages are the sim task's
+
+    task = get_task_class(target.observation.task)
     recs = [done[s] for s in seeds]
-    stages = list(recs[0]["stages"]) if recs else list(spec.stages)
+    stages = list(recs[0]["stages"]) if recs else list(task.stages)
     latencies = [x for r in recs for x in r["latency_ms"]]
     return {
-        "model": spec.model,
-        "task": spec.task,
-        "kind": spec.kind,
-        "seed": spec.seed,
+        "model": target.model,
+        "task": task.name,
+        "kind": task.kind,
+        "seed": target.train_seed,
         "checkpoint": settings.checkpoint,
         "episodes": len(recs),
         "stages": stages,
         "stage_successes": {st: sum(bool(r["stages"][st]) for r in recs) for st in stages},
         "successes": sum(bool(r["success"]) for r in recs),
         "eval_seeds": seeds,
-        "train_seeds_checked": train_seeds is not None,
+        "train_seeds_checked": target.demo_seeds is not None,
         "execution": execution_record(settings),
-        "policy_hz": spec.policy_hz,
+        "policy_hz": target.observation.policy_hz,
+        "observation": target.observation.to_dict(),
         "latency_ms": summarize_ms(latencies),
         "videos": [r["video"] for r in recs if r.get("video")],
         "settings": asdict(settings),

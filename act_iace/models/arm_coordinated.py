@@ -23,7 +23,8 @@ from act_iace.models.transformer import Decoder, Encoder
 
 
 class ArmCoordinatedModel(ChunkModel):
-    use_iace: bool = True
+    needs_wrist_cameras = True
+    use_iace = True
     split_decoder: bool = True
 
     def __init__(self, cfg: ModelConfig, load_pretrained: bool = True) -> None:

@@ -42,6 +42,9 @@ class CameraTokens:
 
 
 class ChunkModel(nn.Module):
+    needs_wrist_cameras: bool = False  # per-arm encoders read each arm's wrist camera
+    use_iace: bool = False  # has an Inter-Arm Coordinated Encoder (`self.iace`)
+
     def __init__(self, cfg: ModelConfig, load_pretrained: bool = True) -> None:
         super().__init__()
         self.cfg = cfg

@@ -1,8 +1,8 @@
 """`ModelConfig`: every hyper-parameter of the five zoo members, validated once at construction.
 
-The keys of `conf/model/<name>.yaml` are exactly these fields minus `state_dim` and `camera_names`,
-which come from the task config. Defaults are the paper's ACT defaults (Sec. IV-B of the paper defers
-to ACT: hidden 512, feed-forward 3200, 8 heads, 4 encoder layers, chunk 100, KL weight 10).
+These fields minus `state_dim` and `camera_names` (which come from the task config) are the schema of
+`conf/model/`; a model YAML holds only what differs. Defaults are ACT's defaults (hidden 512,
+feed-forward 3200, 8 heads, 4 encoder layers, chunk 100, KL weight 10).
 """
 
 from __future__ import annotations
@@ -12,7 +12,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-DEFAULT_CAMERAS = ("cam_high", "cam_low", "cam_left_wrist", "cam_right_wrist")
+from act_iace.data.aloha import ARM_DIM, CAMERAS, STATE_DIM
+
 BACKBONES = ("resnet18",)
 BACKBONE_TRAINABLE = ("layer2+", "all")
 IACE_INPUTS = ("tokens", "cls", "none")
@@ -24,9 +25,9 @@ class ModelConfig:
     """Architecture of one zoo member; `name` is the registry key, YAML file name and run tag."""
 
     name: str = "act"
-    state_dim: int = 14
-    arm_dim: int = 7  # left arm = state[:arm_dim], right arm = state[arm_dim:]
-    camera_names: list[str] = field(default_factory=lambda: list(DEFAULT_CAMERAS))
+    state_dim: int = STATE_DIM
+    arm_dim: int = ARM_DIM  # left arm = state[:arm_dim], right arm = state[arm_dim:]
+    camera_names: list[str] = field(default_factory=lambda: list(CAMERAS))
     left_wrist_camera: str = "cam_left_wrist"
     right_wrist_camera: str = "cam_right_wrist"
     hidden_dim: int = 512

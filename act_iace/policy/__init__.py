@@ -1,6 +1,6 @@
 """Policy = zoo model + normalisation + execution (temporal ensembling / chunking) + save/load."""
 
-from act_iace.policy.policy import CONFIG_FILE, WEIGHTS_FILE, ExecutionConfig, Policy
+from act_iace.policy.policy import CONFIG_FILE, WEIGHTS_FILE, ExecutionConfig, Policy, describe
 from act_iace.policy.temporal_ensemble import TemporalEnsembler, offline_temporal_ensemble
 
 __all__ = [
@@ -8,6 +8,7 @@ __all__ = [
     "WEIGHTS_FILE",
     "ExecutionConfig",
     "Policy",
+    "describe",
     "TemporalEnsembler",
     "offline_temporal_ensemble",
 ]

@@ -2,7 +2,9 @@
 
 Raw units in, raw units out: `compute_loss` takes dataset batches, `predict_chunk`/`select_action` take
 observations (qpos in joint units, uint8 images). Checkpoints are `policy.safetensors` (weights) plus
-`policy.json` (model config, norm stats, execution config); loading never unpickles anything.
+`policy.json` (model config, norm stats, execution config, the observation spec and what the policy was
+trained on); loading never unpickles anything. A checkpoint is self-describing: evaluation needs nothing
+else (docs/interfaces.md, "Policy checkpoints").
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from torch import nn
 
 from act_iace.atomic import atomic_write, atomic_write_text
 from act_iace.data.normalize import NormStats
+from act_iace.data.observation import ObservationSpec
 from act_iace.models import ModelConfig, build_model, gaussian_kl, masked_l1
 from act_iace.policy.temporal_ensemble import TemporalEnsembler
 
@@ -60,11 +63,16 @@ class Policy(nn.Module):
         norm_stats: NormStats,
         execution: ExecutionConfig | None = None,
         load_pretrained: bool = True,
+        observation: ObservationSpec | None = None,
+        trained_on: dict[str, Any] | None = None,
     ) -> None:
         super().__init__()
         self.model_cfg = model_cfg
         self.norm_stats = norm_stats
         self.execution = execution or ExecutionConfig()
+        # None only for a checkpoint written before specs existed (evaluation then asks for its run)
+        self.observation = observation
+        self.trained_on = dict(trained_on or {})  # {"seed": training seed, "demo_seeds": [env seeds]}
         n = self.execution.n_steps
         if n is not None and n > model_cfg.chunk_size:
             raise ValueError(f"ExecutionConfig.n_steps: {n} exceeds chunk_size={model_cfg.chunk_size}")
@@ -176,6 +184,8 @@ class Policy(nn.Module):
             "model": self.model_cfg.to_dict(),
             "norm_stats": self.norm_stats.to_dict(),
             "execution": dataclasses.asdict(self.execution),
+            "observation": None if self.observation is None else self.observation.to_dict(),
+            "trained_on": self.trained_on,
         }
         atomic_write_text(directory / CONFIG_FILE, json.dumps(meta, indent=2) + "\n")
         return directory
@@ -187,24 +197,51 @@ class Policy(nn.Module):
         map_location: str | torch.device = "cpu",
         execution: ExecutionConfig | None = None,
     ) -> Policy:
-        """Rebuild from `save`; `execution` overrides the saved execution config."""
-        directory = Path(directory)
-        meta_path, weights_path = directory / CONFIG_FILE, directory / WEIGHTS_FILE
-        for path in (meta_path, weights_path):
-            if not path.is_file():
-                raise FileNotFoundError(f"{path}: missing (not a policy checkpoint directory)")
-        try:
-            meta = json.loads(meta_path.read_text())
-        except json.JSONDecodeError as e:
-            raise ValueError(f"{meta_path}: not valid JSON ({e})") from None
-        for key in ("model", "norm_stats", "execution"):
-            if key not in meta:
-                raise ValueError(f"{meta_path}: {key}: missing")
+        """Rebuild from `save`; `execution` overrides the saved execution config. `policy.observation` is
+        the saved ObservationSpec (None in a checkpoint older than it)."""
+        meta_path, weights_path = Path(directory) / CONFIG_FILE, Path(directory) / WEIGHTS_FILE
+        meta = _read_meta(directory)
         cfg = ModelConfig.from_dict(meta["model"])
         try:
             stats = NormStats.from_dict(meta["norm_stats"])
         except ValueError as e:
             raise ValueError(f"{meta_path}: norm_stats: {e}") from None
-        policy = cls(cfg, stats, execution or ExecutionConfig(**meta["execution"]), load_pretrained=False)
+        obs = _observation(meta, meta_path)
+        ex = execution or ExecutionConfig(**meta["execution"])
+        policy = cls(cfg, stats, ex, False, obs, meta.get("trained_on"))
         policy.model.load_state_dict(load_file(str(weights_path)), strict=True)
         return policy.to(map_location)
+
+
+def _read_meta(directory: str | os.PathLike) -> dict[str, Any]:
+    directory = Path(directory)
+    for path in (directory / CONFIG_FILE, directory / WEIGHTS_FILE):
+        if not path.is_file():
+            raise FileNotFoundError(f"{path}: missing (not a policy checkpoint directory)")
+    meta_path = directory / CONFIG_FILE
+    try:
+        meta = json.loads(meta_path.read_text())
+    except json.JSONDecodeError as e:
+        raise ValueError(f"{meta_path}: not valid JSON ({e})") from None
+    for key in ("model", "norm_stats", "execution"):
+        if key not in meta:
+            raise ValueError(f"{meta_path}: {key}: missing")
+    return meta
+
+
+def _observation(meta: dict[str, Any], meta_path: Path) -> ObservationSpec | None:
+    try:
+        obs = meta.get("observation")
+        return None if obs is None else ObservationSpec.from_dict(obs)
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"{meta_path}: observation: {e}") from None
+
+
+def describe(directory: str | os.PathLike) -> tuple[str, ObservationSpec | None, dict[str, Any]]:
+    """(model name, observation spec or None, trained_on) of a checkpoint, without building the model."""
+    meta = _read_meta(directory)
+    return (
+        str(meta["model"].get("name")),
+        _observation(meta, Path(directory) / CONFIG_FILE),
+        meta.get("trained_on") or {},
+    )

@@ -10,6 +10,7 @@ import numpy as np
 from act_iace.data.cache import DEFAULT_MEMORY_BUDGET
 from act_iace.data.dataset import ChunkDataset, build_datasets
 from act_iace.data.normalize import NormStats
+from act_iace.data.observation import ObservationSpec
 from act_iace.data.split import Split
 from act_iace.training.run_config import RunConfig
 
@@ -21,6 +22,8 @@ class TrainData:
     norm_stats: NormStats
     split: Split
     frames: np.ndarray  # (F, N_cam, H, W, 3) uint8, indexed by a sample's `frame`
+    observation: ObservationSpec  # how these frames were made; saved with the policy
+    demo_seeds: list[int] | None  # env seeds of every cached episode (None: some file has no `seed`)
 
     def skip_images(self) -> None:
         """Samples stop carrying `images` (once a feature cache replaces them): no per-sample frame copy."""
@@ -46,4 +49,17 @@ def build_data(cfg: RunConfig, resume_root: Path | None = None) -> TrainData:
         split=split,
         memory_budget_bytes=budget,
     )
-    return TrainData(bundle.train, bundle.val, bundle.norm_stats, bundle.split, bundle.cache.images)
+    cache = bundle.cache
+    observation = ObservationSpec(
+        task=task.name,
+        cameras=task.cameras,
+        image_size=task.image_size,
+        stride=task.stride,
+        state_dim=task.state_dim,
+        source_size=cache.source_size,
+        jpeg_quality=cache.jpeg_quality,
+    )
+    seeds = [a.get("seed") for a in cache.episode_attrs]
+    demo_seeds = None if None in seeds else sorted(int(s) for s in seeds)
+    return TrainData(bundle.train, bundle.val, bundle.norm_stats, bundle.split, cache.images, observation,
+                     demo_seeds)  # fmt: skip

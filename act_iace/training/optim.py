@@ -1,46 +1,19 @@
 """AdamW with a separate backbone learning rate (as ACT), and a step-wise learning-rate schedule.
 
-The `optim:` block of `conf/model/<name>.yaml` gives lr / lr_backbone / weight_decay; a training profile
-may override each (`train.lr`, ...). Schedules are LambdaLR factors so their state is plain numbers.
+`OptimConfig` (act_iace/config.py) gives lr / lr_backbone / weight_decay; a training profile may override
+each (`train.lr`, ...). Schedules are LambdaLR factors so their state is plain numbers.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Any
 
 import torch
 from torch import nn
 
-from act_iace.config import TrainConfig
+from act_iace.config import OptimConfig, TrainConfig
 
-
-@dataclass(frozen=True)
-class OptimConfig:
-    lr: float = 1e-5
-    lr_backbone: float = 1e-5
-    weight_decay: float = 1e-4
-    betas: tuple[float, float] = (0.9, 0.999)
-
-    @classmethod
-    def from_sections(cls, optim: dict[str, Any] | None, train: TrainConfig) -> OptimConfig:
-        """Merge the model's `optim:` block with the profile's overrides; unknown keys fail."""
-        values = dict(optim or {})
-        known = {"lr", "lr_backbone", "weight_decay", "betas"}
-        unknown = sorted(set(values) - known)
-        if unknown:
-            raise ValueError(f"model.optim.{unknown[0]}: unknown key; known keys: {', '.join(sorted(known))}")
-        for key in ("lr", "lr_backbone", "weight_decay"):
-            override = getattr(train, key)
-            if override is not None:
-                values[key] = override
-        if "betas" in values:
-            values["betas"] = tuple(values["betas"])
-        cfg = cls(**values)
-        if cfg.lr <= 0 or cfg.lr_backbone < 0 or cfg.weight_decay < 0:
-            raise ValueError(f"model.optim: lr must be > 0, lr_backbone and weight_decay >= 0, got {cfg}")
-        return cfg
+__all__ = ["OptimConfig", "build_optimizer", "build_scheduler", "load_optimizer_state"]
 
 
 def build_optimizer(module: nn.Module, cfg: OptimConfig) -> torch.optim.AdamW:

@@ -13,10 +13,9 @@ from typing import Any
 
 from omegaconf import OmegaConf
 
-from act_iace.config import TaskConfig, TrainConfig, task_from_dict, train_from_dict
+from act_iace.config import OptimConfig, TaskConfig, TrainConfig, task_from_dict, train_from_dict
 from act_iace.models import MODELS
 from act_iace.models.config import ModelConfig
-from act_iace.training.optim import OptimConfig
 
 SECTIONS = ("model", "task", "train", "eval", "seed", "resume")
 
@@ -31,12 +30,6 @@ class RunConfig:
     resume: str | None = None
     eval: dict[str, Any] = field(default_factory=dict)
     resolved: dict[str, Any] = field(default_factory=dict)  # the plain resolved config, saved as config.yaml
-
-
-def needs_wrist_cameras(model_name: str) -> bool:
-    """Models with per-arm local encoders read each arm's wrist camera (every zoo member but `act`)."""
-    model_cls = MODELS[model_name]
-    return bool(getattr(model_cls, "needs_wrist_cameras", model_name != "act"))
 
 
 def run_config_from_dict(values: dict[str, Any]) -> RunConfig:
@@ -57,10 +50,10 @@ def run_config_from_dict(values: dict[str, Any]) -> RunConfig:
     model = ModelConfig.from_dict(
         {**model_values, "state_dim": task.state_dim, "camera_names": list(task.cameras)}
     )
-    if needs_wrist_cameras(name):
+    if MODELS[name].needs_wrist_cameras:
         missing = [c for c in (model.left_wrist_camera, model.right_wrist_camera) if c not in task.cameras]
         if missing:
-            valid = [m for m in sorted(MODELS) if not needs_wrist_cameras(m)]
+            valid = [m for m in sorted(MODELS) if not MODELS[m].needs_wrist_cameras]
             raise ValueError(
                 f"task.cameras: model {name!r} needs both wrist cameras but task {task.name!r} lacks "
                 f"{', '.join(missing)} (cameras: {', '.join(task.cameras)}); valid models for these cameras: "

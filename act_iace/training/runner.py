@@ -34,8 +34,6 @@ def run(cfg: RunConfig, run_dir: str | Path, hooks: Sequence[CheckpointHook] = (
     info = {
         "model": cfg.model.name,
         "task": cfg.task.name,
-        "kind": cfg.task.kind,
-        "stages": list(cfg.task.stages),
         "seed": cfg.seed,
         "profile": cfg.train.profile,
         "world_size": ctx.world_size,

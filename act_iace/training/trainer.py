@@ -1,4 +1,4 @@
-"""One trainer for every zoo member: `run(cfg, run_dir)`.
+"""One trainer for every zoo member (`runner.run(cfg, run_dir)` drives it).
 
 Order of one step (the resume guarantee depends on it): forward -> non-finite check (all ranks) ->
 backward -> clip -> optimizer + scheduler step -> log -> validate (eval mode: z = mu, no dropout, no RNG
@@ -86,7 +86,10 @@ class Trainer:
         if resume_from is not None:
             self.policy = Policy.load(resume_from)
         else:
-            self.policy = Policy(cfg.model, self.data.norm_stats)
+            trained_on = {"seed": cfg.seed, "demo_seeds": self.data.demo_seeds}
+            self.policy = Policy(
+                cfg.model, self.data.norm_stats, observation=self.data.observation, trained_on=trained_on
+            )
         self.policy.to(ctx.device)
         self.cuda = ctx.device.type == "cuda"
         if t.channels_last:  # NHWC convolutions: faster with cuDNN and with oneDNN on CPUs

@@ -1,11 +1,4 @@
-# Task `lift_board` (sync). Stages from DESIGN §5.
-# episode_len is in 50 Hz control steps and equals the sim task's (tests/test_task_configs.py checks it).
+# Task `lift_board` (DESIGN §5).
+# Kind, stages and episode length are the sim task's (sim_envs.TASKS); the rest is act_iace.config.TaskConfig.
 name: lift_board
-kind: sync
-stages: [grasp, lift]
 dataset_dir: data/lift_board
-cameras: [cam_high, cam_low, cam_left_wrist, cam_right_wrist]
-image_size: [480, 640]  # (H, W) the policy sees; frames are resized to it (ALOHA native)
-episode_len: 300
-state_dim: 14
-stride: 2  # 50 Hz recording -> 25 Hz training (the paper)

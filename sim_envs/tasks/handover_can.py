@@ -26,7 +26,6 @@ if TYPE_CHECKING:
     from sim_envs.env import SimEnv
 
 CAN_GEOM = "can"
-CAN_RADIUS = 0.024
 CAN_HALF_HEIGHT = 0.06
 CAN_XY_RANGE = ((0.06, 0.16), (0.42, 0.60))  # on the right half, within the right arm's reach
 TARGET_XY_RANGE = ((-0.20, -0.10), (0.42, 0.60))  # on the left half

@@ -165,3 +165,21 @@ def test_dataset_without_images_skips_only_the_frames(episode_dir):
     bundle = build_datasets(episode_dir, CAMS, (12, 16), 4, val_fraction=0.4, with_images=False)
     assert "images" not in bundle.train[0] and "images" not in bundle.val[0]
     assert bundle.cache.images.shape[1:] == (2, 12, 16, 3)  # the frames stay in the cache
+
+
+def test_cache_records_how_frames_were_made(episode_dir, tmp_path, files):
+    raw = _build(episode_dir)
+    assert (raw.source_size, raw.jpeg_quality) == ((files.H, files.W), None)
+    jpeg_dir = tmp_path / "jpeg"
+    jpeg_dir.mkdir()
+    for i in range(2):
+        files.compressed(jpeg_dir / f"episode_{i}.hdf5", seed=i)
+    cache = _build(jpeg_dir)
+    assert (cache.source_size, cache.jpeg_quality) == ((files.H, files.W), 50)  # the writer's quality
+    files.real_aloha(
+        jpeg_dir / "episode_2.hdf5", seed=2
+    )  # raw frames among JPEG ones: one policy, one source
+    with pytest.raises(
+        EpisodeFormatError, match=r"episode_2.hdf5: /observations/images/cam_high: frames are"
+    ):
+        _build(jpeg_dir)

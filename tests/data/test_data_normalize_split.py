@@ -19,8 +19,6 @@ def test_stats_values_and_floor():
     np.testing.assert_allclose(s.qpos_std, [np.std([0, 2, 4]), 0.05], rtol=1e-6)  # constant joint floored
     np.testing.assert_allclose(s.action_mean, [3.0, 1.0])
     assert s.count == 3 and s.qpos_mean.dtype == np.float32
-    np.testing.assert_allclose(s.unnormalize_action(s.normalize_action(action[0])), action[0], rtol=1e-6)
-    np.testing.assert_allclose(s.normalize_qpos(np.array([2.0, 5.0])), [0.0, 0.0])
 
 
 def test_stats_json_roundtrip(tmp_path):

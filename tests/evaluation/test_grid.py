@@ -1,6 +1,6 @@
 import json
 
-from act_iace.evaluation.grid import Cell, commands, parse_list, plan, run_cell
+from experiments.cells import Cell, commands, parse_list, plan, run_cell
 
 
 def test_plan_follows_run_state(tmp_path, make_run):

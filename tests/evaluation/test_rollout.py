@@ -63,25 +63,51 @@ def test_missing_checkpoint_is_one_clear_error(policy_run):
 
 
 @pytest.mark.slow
-def test_eval_py_two_workers(policy_run):
+def test_eval_py_two_workers_from_a_checkpoint_alone(policy_run):
     root = Path(__file__).resolve().parents[2]
-    cmd = [sys.executable, "eval.py", f"run_dir={policy_run}", "episodes=3", "workers=2", "max_steps=4",
+    (policy_run / "config.yaml").unlink()  # the checkpoint describes itself
+    best = policy_run / "checkpoints" / "best"
+    cmd = [sys.executable, "eval.py", f"checkpoint={best}", "episodes=3", "workers=2", "max_steps=4",
            "videos=0", "mode=chunk"]  # fmt: skip
     out = subprocess.run(cmd, cwd=root, capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stderr[-2000:]
-    res = json.loads((policy_run / "eval" / "eval_results.json").read_text())
-    assert res["episodes"] == 3 and res["settings"]["workers"] == 2
-    assert sorted(r["seed"] for r in _lines(policy_run)) == [100000, 100001, 100002]
+    res = json.loads((best / "eval" / "eval_results.json").read_text())
+    assert res["episodes"] == 3 and res["settings"]["workers"] == 2 and res["task"] == "handover_can"
+    assert sorted(r["seed"] for r in _lines(best)) == [100000, 100001, 100002]
+
+
+def test_eval_from_a_checkpoint_dir_without_its_run(policy_run):
+    (policy_run / "config.yaml").unlink()
+    (policy_run / "run.json").unlink()
+    best = policy_run / "checkpoints" / "best"
+    s = EvalSettings(episodes=1, checkpoint=str(best), **{**SHORT, "videos": 0})
+    res = evaluate(None, s, log=lambda *_: None)
+    assert (best / "eval" / "eval_results.json").is_file() and res["episodes"] == 1
+    assert (res["model"], res["task"], res["kind"], res["seed"]) == ("iace_split", "handover_can", "async", 0)
+    assert res["stages"] == ["grasp", "handover", "place"] and res["train_seeds_checked"] is True
+    assert res["observation"]["source_size"] == [48, 64] and res["observation"]["jpeg_quality"] == 90
+
+
+def test_legacy_checkpoint_uses_its_run_config_or_says_what_to_do(tmp_path, make_policy_run):
+    run = make_policy_run(tmp_path, legacy=True)
+    res = evaluate(run, EvalSettings(episodes=1, **{**SHORT, "videos": 0}), log=lambda *_: None)
+    assert res["observation"]["source_size"] is None and res["observation"]["jpeg_quality"] is None
+    assert res["seed"] == 0 and res["train_seeds_checked"] is False
+    (run / "config.yaml").unlink()
+    with pytest.raises(ValueError, match=r"policy.json: observation: missing .* use run_dir=<run>$"):
+        evaluate(run, EvalSettings(episodes=1, **SHORT))
 
 
 @pytest.mark.slow
 def test_eval_benchmark_prints_one_json(capsys):
     from act_iace.bench.eval import main
 
-    main(["--episodes", "2", "--max-steps", "3", "--image-size", "24,32", "--latency-configs", "cpu",
+    main(["--episodes", "2", "--max-steps", "3", "--image-size", "24,32", "--source-size", "48,64",
+          "--latency-configs", "cpu",
           "--latency-steps", "1", "--models", "act"])  # fmt: skip
     out = json.loads(capsys.readouterr().out)
-    assert set(out["throughput"]) >= {"workers_1", "workers_2", "ratio_2_vs_1", "steady_ratio_2_vs_1"}
+    keys = {"native_workers_1", "parity_workers_2", "parity_vs_native_workers_1", "parity_ratio_2_vs_1"}
+    assert set(out["throughput"]) >= keys
     assert out["latency_ms"]["cpu"]["act"]["n"] == 1
 
 
@@ -90,23 +116,22 @@ def test_success_rate_scores_any_checkpoint_and_writes_nothing(policy_run):
 
     before = sorted(p.relative_to(policy_run) for p in policy_run.rglob("*"))
     settings = EvalSettings(episodes=2, max_steps=3, workers=1, videos=0, seed_start=200000)
-    successes, episodes = success_rate(policy_run, policy_run / "checkpoints" / "last", settings)
+    successes, episodes = success_rate(policy_run / "checkpoints" / "last", settings)
     assert episodes == 2 and successes == 0  # an untrained policy, 3 steps: nothing to succeed at
     assert sorted(p.relative_to(policy_run) for p in policy_run.rglob("*")) == before
 
 
 def test_top_checkpoint_resolves_from_the_ranking(policy_run):
-    from act_iace.evaluation.run_spec import load_run_spec
+    from act_iace.evaluation.checkpoints import checkpoint_dir
 
-    spec = load_run_spec(policy_run)
     with pytest.raises(FileNotFoundError, match="top.json: no ranked checkpoint.*success_episodes"):
-        spec.checkpoint_dir("top")
+        checkpoint_dir(policy_run, "top")
     ranked = policy_run / "checkpoints" / "top" / "step_7"
     ranked.mkdir(parents=True)
     for name in ("policy.json", "policy.safetensors"):
         (ranked / name).write_bytes((policy_run / "checkpoints" / "last" / name).read_bytes())
     (policy_run / "checkpoints" / "top.json").write_text(json.dumps([{"step": 7, "score": 0.4}]))
-    assert spec.checkpoint_dir("top") == ranked
+    assert checkpoint_dir(policy_run, "top") == ranked
     settings = EvalSettings(episodes=1, checkpoint="top", **{**SHORT, "videos": 0})
     res = evaluate(policy_run, settings, log=lambda *_: None)
     assert res["checkpoint"] == "top" and res["episodes"] == 1

@@ -1,9 +1,11 @@
 import json
+from pathlib import Path
 
 import pytest
 
+from act_iace.data.observation import ObservationSpec
+from act_iace.evaluation.checkpoints import EvalTarget, checkpoint_dir
 from act_iace.evaluation.rollout import EvalSettings, _read_episodes, eval_seeds, summarize
-from act_iace.evaluation.run_spec import load_run_spec
 
 
 def test_eval_seeds_skip_training_seeds():
@@ -15,47 +17,33 @@ def test_eval_seeds_skip_training_seeds():
 @pytest.mark.parametrize(
     "kw, msg",
     [({"episodes": 0}, "eval.episodes"), ({"mode": "chunked"}, "eval.mode: unknown 'chunked'"),
-     ({"checkpoint": "final"}, "eval.checkpoint"), ({"chunk_steps": 0}, "eval.chunk_steps")],
+     ({"chunk_steps": 0}, "eval.chunk_steps")],
 )  # fmt: skip
 def test_settings_validation(kw, msg):
     with pytest.raises(ValueError, match=msg):
         EvalSettings(**kw)
 
 
-def _spec_dir(tmp_path, stride=2):
-    (tmp_path / "config.yaml").write_text(
-        "model: {name: act}\nseed: 3\n"
-        f"task: {{name: lift_board, kind: sync, stages: [grasp, lift], cameras: [cam_high], "
-        f"image_size: [24, 32], stride: {stride}, dataset_dir: {tmp_path / 'data'}}}\n"
-    )
-    return tmp_path
-
-
-def test_run_spec(tmp_path):
-    spec = load_run_spec(_spec_dir(tmp_path))
-    assert (spec.model, spec.task, spec.seed, spec.policy_hz, spec.image_size) == (
-        "act",
-        "lift_board",
-        3,
-        25,
-        [24, 32],
-    )
-    assert spec.train_seeds() is None  # no dataset: unknown, not "none"
+def test_checkpoint_names_need_a_run_and_directories_a_policy(tmp_path):
+    with pytest.raises(ValueError, match="needs run_dir"):
+        checkpoint_dir(None, "best")
+    with pytest.raises(FileNotFoundError, match="not a policy checkpoint directory"):
+        checkpoint_dir(None, str(tmp_path))
     with pytest.raises(FileNotFoundError, match="no checkpoint 'best'"):
-        spec.checkpoint_dir("best")
-    with pytest.raises(ValueError, match="task.stride"):
-        load_run_spec(_spec_dir(tmp_path, stride=3))
+        checkpoint_dir(tmp_path, "best")
 
 
-def test_train_seeds_from_dataset(tmp_path):
-    import h5py
-
-    spec = load_run_spec(_spec_dir(tmp_path))
-    (tmp_path / "data").mkdir()
-    for i, seed in enumerate([0, 100001]):
-        with h5py.File(tmp_path / "data" / f"episode_{i}.hdf5", "w") as f:
-            f.attrs["seed"] = seed
-    assert spec.train_seeds() == {0, 100001}
+def test_observation_spec_validates_and_round_trips():
+    spec = ObservationSpec(
+        "lift_board", ["cam_high"], [24, 32], stride=2, source_size=[48, 64], jpeg_quality=90
+    )
+    assert spec.policy_hz == 25 and spec.render_size == (48, 64)
+    assert ObservationSpec.from_dict(json.loads(json.dumps(spec.to_dict()))) == spec
+    assert ObservationSpec("t", ["c"], (8, 8)).render_size == (8, 8)  # no source: render at the policy size
+    with pytest.raises(ValueError, match="observation.stride"):
+        ObservationSpec("t", ["c"], (8, 8), stride=3)
+    with pytest.raises(ValueError, match="observation: unknown keys"):
+        ObservationSpec.from_dict({**spec.to_dict(), "fps": 50})
 
 
 def test_resume_refuses_other_settings_and_summarizes(tmp_path):
@@ -69,7 +57,9 @@ def test_resume_refuses_other_settings_and_summarizes(tmp_path):
     assert sorted(done) == [100000, 100001]
     with pytest.raises(ValueError, match="fresh=true"):
         _read_episodes(path, EvalSettings(episodes=2, mode="chunk"))
-    res = summarize(load_run_spec(_spec_dir(tmp_path)), s, [100000, 100001], done, None)
+    spec = ObservationSpec("lift_board", ["cam_high"], (24, 32))
+    res = summarize(EvalTarget(Path("ckpt"), "act", spec, 3, None), s, [100000, 100001], done)
+    assert (res["model"], res["task"], res["kind"], res["seed"]) == ("act", "lift_board", "sync", 3)
     assert res["stage_successes"] == {"grasp": 2, "lift": 1} and res["successes"] == 1
     assert res["latency_ms"]["mean"] == 2.0 and res["latency_ms"]["n"] == 4
     assert res["train_seeds_checked"] is False and res["execution"] == {"mode": "ensemble", "k": 0.01}

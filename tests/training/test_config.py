@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 from hydra import compose, initialize_config_dir
-from hydra.errors import MissingConfigException
+from hydra.errors import ConfigCompositionException, MissingConfigException
 from omegaconf import OmegaConf
 
 from act_iace.config import register_resolvers
@@ -41,13 +41,33 @@ def _typed(overrides: list[str]):
     return run_config_from_dict(OmegaConf.to_container(cfg, resolve=True))
 
 
-def test_every_design_task_has_a_config_with_its_kind():
-    assert set(TASKS) == set(DESIGN_TASKS)
+def test_every_design_task_has_a_config_and_a_sim_task_with_its_kind():
+    import sim_envs
+
+    assert set(TASKS) == set(DESIGN_TASKS) == set(sim_envs.TASKS)
     for name, kind in DESIGN_TASKS.items():
         cfg = _typed([f"task={name}", "train=paper"]).task
-        assert (cfg.name, cfg.kind, cfg.state_dim, cfg.stride) == (name, kind, 14, 2)
+        assert (cfg.name, cfg.state_dim, cfg.stride) == (name, 14, 2) and sim_envs.TASKS[name].kind == kind
         assert set(cfg.cameras) == {"cam_high", "cam_low", "cam_left_wrist", "cam_right_wrist"}
-        assert len(cfg.stages) >= 2 and cfg.dataset_dir == f"data/{name}"
+        assert len(sim_envs.TASKS[name].stages) >= 2 and cfg.dataset_dir == f"data/{name}"
+
+
+def test_yaml_files_hold_only_differences_and_the_job_shows_every_key():
+    """conf/model and conf/task extend their dataclass schemas; the composed config has every field."""
+    import dataclasses
+
+    from act_iace.config import OptimConfig, TaskConfig
+    from act_iace.models import ModelConfig
+
+    for path in (CONF / "model").glob("*.yaml"):
+        assert set(OmegaConf.load(path)) == {"name"}, path
+    for path in (CONF / "task").glob("*.yaml"):
+        assert set(OmegaConf.load(path)) == {"name", "dataset_dir"}, path
+    cfg = _compose(["model=iace_split", "task=lift_board"])
+    model_keys = {f.name for f in dataclasses.fields(ModelConfig)} - {"state_dim", "camera_names"}
+    assert set(cfg.model) == model_keys | {"optim"}
+    assert set(cfg.model.optim) == {f.name for f in dataclasses.fields(OptimConfig)}
+    assert set(cfg.task) == {f.name for f in dataclasses.fields(TaskConfig)}
 
 
 @pytest.mark.parametrize("profile", PROFILES)
@@ -98,12 +118,12 @@ def test_per_arm_models_need_both_wrist_cameras(model: str):
 def test_bad_values_name_the_key():
     with pytest.raises(ValueError, match=r"^train\.batch_size: must be >= 1"):
         _typed(["train.batch_size=0"])
-    with pytest.raises(ValueError, match=r"^task\.kind: 'semi'"):
-        _typed(["task.kind=semi"])
     with pytest.raises(ValueError, match=r"^train\.feature_cache: needs model\.freeze_backbone"):
         _typed(["train.feature_cache=true", "model.freeze_backbone=false"])
     with pytest.raises(ValueError, match=r"^train\.bogus: unknown key"):
-        _typed(["+train.bogus=1"])
+        run_config_from_dict({**OmegaConf.to_container(_compose([]), resolve=True), "train": {"bogus": 1}})
+    with pytest.raises(ConfigCompositionException, match="bogus"):  # the schema refuses it first
+        _compose(["train.bogus=1"])
 
 
 def test_run_dir_layout_and_resume_dir():

@@ -22,15 +22,7 @@ def _cfg(data: Path, cache: bool) -> RunConfig:
     return RunConfig(
         model=tiny_config("act", camera_names=CAMS, freeze_backbone=cache),
         optim=OptimConfig(lr=1e-4, lr_backbone=1e-4),
-        task=TaskConfig(
-            name="tiny",
-            kind="anchor",
-            stages=("done",),
-            dataset_dir=str(data),
-            cameras=tuple(CAMS),
-            image_size=(24, 32),
-            episode_len=20,
-        ),  # fmt: skip
+        task=TaskConfig(name="tiny", dataset_dir=str(data), cameras=tuple(CAMS), image_size=(24, 32)),
         train=TrainConfig(
             batch_size=4, max_steps=2, val_fraction=0.0, feature_cache=cache, progress=False, device="cpu"
         ),

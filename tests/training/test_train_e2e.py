@@ -10,6 +10,8 @@ from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
 from act_iace.config import register_resolvers
+from act_iace.data.aloha import CAMERAS
+from act_iace.data.observation import ObservationSpec
 from act_iace.models import MODELS
 from act_iace.policy import Policy
 from act_iace.training import run_config_from_dict
@@ -41,6 +43,10 @@ def test_all_five_models_train_from_one_command(tiny_dataset: Path, tmp_path: Pa
         assert read_train_state(run / "checkpoints" / "last")["progress"]["step"] == info["step"]
         policy = Policy.load(run / "checkpoints" / "best")
         assert policy.model_cfg.name == info["model"]
+        assert policy.observation == ObservationSpec(
+            "transfer_cube", CAMERAS, (24, 32), stride=2, source_size=(24, 32), jpeg_quality=None
+        )  # raw 24x32 frames in the files, nothing resized
+        assert policy.trained_on == {"seed": 0, "demo_seeds": [0, 1, 2]}
         obs = {"qpos": torch.zeros(1, 14), "images": torch.zeros(1, 4, 3, 24, 32, dtype=torch.uint8)}
         assert policy.predict_chunk(obs).shape == (1, 8, 14)
 
