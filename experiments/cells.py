@@ -2,7 +2,7 @@
 
 Each cell has a fixed run directory ``<outputs>/<model>_<task>_s<seed>`` so that a rerun of the grid
 finds it without guessing. The steps run the repository's own entry points (``train.py``, ``eval.py``)
-as subprocesses; nothing here imports the training package.
+as subprocesses, which is why this lives in `experiments/` and not in the library (STYLE rule 12).
 """
 
 from __future__ import annotations

@@ -15,7 +15,7 @@ import sys
 import time
 from pathlib import Path
 
-from act_iace.evaluation.grid import Cell, run_cell
+from cells import Cell, run_cell  # experiments/cells.py (this script's folder)
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 

@@ -9,9 +9,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import hydra
+from cells import Cell, parse_list, run_cell  # experiments/cells.py (this script's folder)
 from omegaconf import DictConfig
-
-from act_iace.evaluation.grid import Cell, parse_list, run_cell
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 
