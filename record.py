@@ -10,6 +10,10 @@ import json
 import hydra
 from omegaconf import DictConfig, OmegaConf
 
+from act_iace.config import register_configs
+
+register_configs()  # conf/record.yaml extends the task schema
+
 
 @hydra.main(config_path="conf", config_name="record", version_base="1.3")
 def main(cfg: DictConfig) -> None:

@@ -18,7 +18,6 @@ from typing import Any, TypeVar
 from omegaconf import OmegaConf
 
 from act_iace.data.aloha import CAMERAS, STATE_DIM
-from act_iace.models.config import ModelConfig
 
 SCHEDULERS = ("constant", "cosine")
 DEVICES = ("auto", "cpu", "cuda")
@@ -210,6 +209,8 @@ def _schema(cls: type, drop: tuple[str, ...] = (), extra: tuple = ()) -> type:
 def register_configs() -> None:
     """Store the schemas `conf/` extends (`schema/model`, `schema/task`, `schema/train`). Idempotent."""
     from hydra.core.config_store import ConfigStore
+
+    from act_iace.models.config import ModelConfig  # here: importing act_iace.models loads torch
 
     store = ConfigStore.instance()
     optim_schema = _schema(OptimConfig)

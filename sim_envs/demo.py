@@ -225,7 +225,8 @@ def run_demo(env: SimEnv, seed: int, noise: float = 0.0, num_steps: int | None =
     obs = env.reset(seed)
     rng = np.random.default_rng([seed, 1])  # demonstrator stream, independent of the scene sampler's
     plan = jitter_plan(env.task.demo_plan(env, env.initial_state, rng, noise), rng, noise)
-    actions = plan_to_actions(env, plan, num_steps)
+    # float32 before execution: the file stores float32 actions, so replaying them is exactly this episode
+    actions = plan_to_actions(env, plan, num_steps).astype(np.float32)
     qpos, qvel, frames = [], [], {cam: [] for cam in obs["images"]}
     info = {"stages": {}, "success": False}
     for a in actions:
@@ -239,7 +240,7 @@ def run_demo(env: SimEnv, seed: int, noise: float = 0.0, num_steps: int | None =
         seed=seed,
         qpos=np.asarray(qpos, np.float32),
         qvel=np.asarray(qvel, np.float32),
-        action=actions.astype(np.float32),
+        action=actions,
         images=images,
         stages=dict(info["stages"]),
         success=bool(info["success"]),
