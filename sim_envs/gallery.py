@@ -2,8 +2,7 @@
 
 Default folder docs/images/; each image is `<task>_<camera>.png` (240x320 by default). The scene is
 shown part-way through the task's own scripted demonstration (seed 0, demo_noise 0) at the step `--at`
-(a fraction of the episode, default 0.55), so the objects and the arms are in view; tasks whose module
-does not exist yet are skipped with a note.
+(a fraction of the episode, default 0.55), so the objects and the arms are in view.
 """
 
 from __future__ import annotations
@@ -49,11 +48,6 @@ def main(argv: list[str] | None = None) -> None:
     out.mkdir(parents=True, exist_ok=True)
     tasks = args.tasks or list(sim_envs.TASKS)
     for task in tasks:
-        try:
-            sim_envs.get_task_class(task)
-        except NotImplementedError as e:
-            print(f"skip: {e}")
-            continue
         for p in render_task(task, out, (args.size[0], args.size[1]), args.at):
             print(p)
 

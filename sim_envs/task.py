@@ -1,7 +1,7 @@
 """Task base class: what one task of the suite is, and exactly what a new task overrides.
 
 A task is a small class; `SimEnv` (sim_envs/env.py) owns physics, control, cameras and observations.
-A task subclass sets five class attributes and overrides three methods (plus, optionally, two hooks):
+A task subclass sets five class attributes and overrides three methods (plus, optionally, four hooks):
 
     class LiftBoard(Task):
         name = "lift_board"                  # registry key, asset file name, config name

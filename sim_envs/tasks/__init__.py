@@ -1,9 +1,8 @@
 """Task registry: `TASKS[name]` -> task class, imported on first use from `sim_envs.tasks.<module>`.
 
-All ten names of the suite are listed here, so adding one of them never means editing this file: write
-`sim_envs/tasks/<module>.py` with the class named below. Iterating or `name in TASKS` imports nothing;
-`TASKS[name]` imports the module and fails with one clear line when the name is unknown (KeyError listing
-the known ones) or its module is not written yet (NotImplementedError).
+Each name maps to `sim_envs/tasks/<module>.py` and the class named below. Iterating or `name in TASKS`
+imports nothing; `TASKS[name]` imports the module and fails with one clear line when the name is
+unknown (KeyError listing the known ones) or its module file is missing (ModuleNotFoundError).
 """
 
 from __future__ import annotations
@@ -40,9 +39,7 @@ class TaskRegistry(Mapping):
         except ModuleNotFoundError as e:
             if e.name != f"sim_envs.tasks.{module_name}":
                 raise
-            raise NotImplementedError(
-                f"task {name!r}: module sim_envs/tasks/{module_name}.py is not written yet"
-            ) from e
+            raise ModuleNotFoundError(f"task {name!r}: module sim_envs/tasks/{module_name}.py is missing") from e
         return getattr(module, cls_name)
 
     def __contains__(self, name: object) -> bool:

@@ -100,7 +100,7 @@ def test_same_seed_same_initial_state_and_poses_vary():
 
 @pytest.mark.slow
 def test_demonstrator_succeeds():
-    # issue 6 asks >= 90% of 20 seeds; the CI budget runs 10 (20 seeds were measured, see docs/tasks.md)
+    # DESIGN §5 asks >= 90% of 20 seeds; the CI budget runs 10 (20 seeds were measured, see docs/tasks.md)
     env = sim_envs.make_env("fold_towel", render=False)
     try:
         results = [run_demo(env, seed, noise=1.0) for seed in range(10)]

@@ -84,6 +84,6 @@ def test_stage_flags_read_the_simulated_bag(env):
 
 @pytest.mark.slow
 def test_demonstrator_succeeds(env):
-    # issue 6: >= 90% of 20 seeds, at twice the recorder's default demo_noise
+    # >= 90% of 20 seeds (DESIGN §5), at twice the recorder's default demo_noise
     results = [run_demo(env, seed, noise=1.0) for seed in range(20)]
     assert sum(r.success for r in results) >= 18, [r.stages for r in results]

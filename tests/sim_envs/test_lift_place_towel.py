@@ -112,7 +112,7 @@ def test_one_arm_alone_cannot_lift_and_place(alone):
 
 @pytest.mark.slow
 def test_demonstrator_succeeds():
-    # issue 6: >= 90% of 20 seeds, at twice the recorder's default demo_noise
+    # >= 90% of 20 seeds (DESIGN §5), at twice the recorder's default demo_noise
     env = sim_envs.make_env("lift_place_towel", render=False)
     try:
         results = [run_demo(env, seed, noise=1.0) for seed in range(20)]

@@ -80,6 +80,6 @@ def test_same_seed_same_demonstration(env):
 
 @pytest.mark.slow
 def test_demonstrator_succeeds(env):
-    # issue 6: >= 90% of 20 seeds, at twice the recorder's default demo_noise
+    # >= 90% of 20 seeds (DESIGN §5), at twice the recorder's default demo_noise
     results = [run_demo(env, seed, noise=1.0) for seed in range(20)]
     assert sum(r.success for r in results) >= 18, [r.stages for r in results]

@@ -24,7 +24,7 @@ def test_unknown_task_lists_known_ones():
 
 def test_missing_module_is_a_clear_error():
     registry = TaskRegistry({"ghost": "ghost:Ghost"})
-    with pytest.raises(NotImplementedError, match="sim_envs/tasks/ghost.py is not written yet"):
+    with pytest.raises(ModuleNotFoundError, match="sim_envs/tasks/ghost.py is missing"):
         registry["ghost"]
     with pytest.raises(KeyError, match="known tasks: ghost"):
         registry["phantom"]
