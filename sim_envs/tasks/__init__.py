@@ -39,7 +39,8 @@ class TaskRegistry(Mapping):
         except ModuleNotFoundError as e:
             if e.name != f"sim_envs.tasks.{module_name}":
                 raise
-            raise ModuleNotFoundError(f"task {name!r}: module sim_envs/tasks/{module_name}.py is missing") from e
+            missing = f"task {name!r}: module sim_envs/tasks/{module_name}.py is missing"
+            raise ModuleNotFoundError(missing) from e
         return getattr(module, cls_name)
 
     def __contains__(self, name: object) -> bool:

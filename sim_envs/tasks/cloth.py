@@ -19,7 +19,8 @@ opening the fingers past `open_above` releases them. Pinching a 4 mm sheet lying
 MuJoCo's convex finger meshes through contact and friction was not attempted (the fingertips would have
 to get under the sheet).
 The aid's state lives in the env's `data.eq_active` and `model.eq_data` anchors, so it resets with the
-physics and keeps no Python state. It runs from `ClothTask.after_physics`, the base's per-step hook after each control step's physics.
+physics and keeps no Python state. It runs from `ClothTask.after_physics`, the hook that follows each
+control step's physics.
 
 Vertex joints are unnamed in a flexcomp; `name_vertex_joints` names them `<flex>_<i>_{x,y,z}` so that a
 task's `sample_state` places the cloth with `{joint: qpos}` entries (a slide joint's qpos is the vertex's
