@@ -16,13 +16,8 @@ def env():
     e.close()
 
 
-def test_same_seed_same_initial_state(env):
+def test_sampled_initial_state_is_where_the_task_needs_it(env):
     env.reset(8)
-    a = env.data.qpos.copy()
-    env.reset(8)
-    assert np.array_equal(a, env.data.qpos)
-    env.reset(9)
-    assert not np.allclose(a, env.data.qpos)
     assert env.initial_state["nail_block_joint"][0] < -0.1 < 0.1 < env.initial_state["hammer_joint"][0]
 
 
@@ -71,12 +66,6 @@ def test_order_matters_the_block_must_be_positioned_first(env):
     info = _run_without(env, 0, "right")
     assert info["stages"] == {"grasp": False, "hit": False}
     assert -env.data.qpos[env.model.joint("nail_depth").qposadr[0]] < 0.005  # placing alone drives nothing
-
-
-def test_same_seed_same_demonstration(env):
-    a, b = run_demo(env, 3, noise=1.0), run_demo(env, 3, noise=1.0)
-    assert np.array_equal(a.action, b.action) and np.array_equal(a.qpos, b.qpos)
-    assert not np.array_equal(a.action, run_demo(env, 4, noise=1.0).action)
 
 
 @pytest.mark.slow

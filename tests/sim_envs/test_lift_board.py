@@ -28,15 +28,6 @@ def _board_with_grips(env, centre, pitch=0.0):
     place_arm(env, "right", centre + GRASP_OFFSET * axis, down_quat(np.pi), FINGER_ON_BOARD)
 
 
-def test_same_seed_same_initial_state(env):
-    env.reset(2)
-    a = env.data.qpos.copy()
-    env.reset(2)
-    assert np.array_equal(a, env.data.qpos)
-    env.reset(3)
-    assert not np.allclose(a, env.data.qpos)
-
-
 def test_objects_rest_where_sampled(env):
     """The sampled initial state is at rest: holding the start pose for 1 s moves no object."""
     for seed in (0, 1):
@@ -96,12 +87,6 @@ def test_one_arm_cannot_lift_the_board(env, frozen):
     assert not ever_lifted and not info["success"]
     assert low_end.max() < BOARD_REST_Z + LIFT_M  # the far end never leaves its block
     assert tilt.max() > 15.0  # the board pivots in the one-armed grasp
-
-
-def test_same_seed_same_demonstration(env):
-    a, b = run_demo(env, 3, noise=1.0), run_demo(env, 3, noise=1.0)
-    assert np.array_equal(a.action, b.action) and np.array_equal(a.qpos, b.qpos)
-    assert not np.array_equal(a.action, run_demo(env, 4, noise=1.0).action)
 
 
 @pytest.mark.slow

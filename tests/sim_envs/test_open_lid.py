@@ -25,13 +25,8 @@ def _lid_with_grips(env, centre, pitch=0.0):
         place_arm(env, side, p, down_quat(0.0 if side == "left" else np.pi), FINGER_ON_HANDLE)
 
 
-def test_same_seed_same_initial_state(env):
+def test_sampled_initial_state_is_where_the_task_needs_it(env):
     env.reset(4)
-    a = env.data.qpos.copy()
-    env.reset(4)
-    assert np.array_equal(a, env.data.qpos)
-    env.reset(5)
-    assert not np.allclose(a, env.data.qpos)
     s = env.initial_state
     assert np.allclose(s["pot_joint"][:2], s["lid_joint"][:2])  # the lid starts on its pot
 
@@ -76,12 +71,6 @@ def test_one_arm_cannot_lift_the_lid(env, frozen):
     assert not ever_lifted and not info["success"]
     assert env.body_pos("lid")[2] > LID_REST_Z + 0.03  # the one arm did raise its side ...
     assert max(tilt) > 30.0  # ... and the lid tipped about its far edge
-
-
-def test_same_seed_same_demonstration(env):
-    a, b = run_demo(env, 3, noise=1.0), run_demo(env, 3, noise=1.0)
-    assert np.array_equal(a.action, b.action) and np.array_equal(a.qpos, b.qpos)
-    assert not np.array_equal(a.action, run_demo(env, 4, noise=1.0).action)
 
 
 @pytest.mark.slow

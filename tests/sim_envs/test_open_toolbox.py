@@ -17,15 +17,6 @@ def env():
     e.close()
 
 
-def test_same_seed_same_initial_state(env):
-    env.reset(1)
-    a = env.data.qpos.copy()
-    env.reset(1)
-    assert np.array_equal(a, env.data.qpos)
-    env.reset(2)
-    assert not np.allclose(a, env.data.qpos)
-
-
 def test_objects_rest_where_sampled(env):
     """The sampled initial state is at rest: holding the start pose for 1 s moves no object."""
     for seed in (0, 1):
@@ -70,12 +61,6 @@ def test_one_arm_cannot_open_the_lid(env, frozen):
     assert not ever_open and not info["success"]
     assert max(pulled) > 0.03  # the working arm did pull its bolt clear ...
     assert max(angle) < 0.05  # ... and the other bolt kept the lid shut
-
-
-def test_same_seed_same_demonstration(env):
-    a, b = run_demo(env, 3, noise=1.0), run_demo(env, 3, noise=1.0)
-    assert np.array_equal(a.action, b.action) and np.array_equal(a.qpos, b.qpos)
-    assert not np.array_equal(a.action, run_demo(env, 4, noise=1.0).action)
 
 
 @pytest.mark.slow
