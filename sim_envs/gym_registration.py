@@ -21,7 +21,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from sim_envs.scene import ARM_JOINTS, SIDES, arm_prefix
+from sim_envs.scene import ARM_JOINTS, CONTROL_HZ, SIDES, arm_prefix
 from sim_envs.tasks import TASKS
 
 
@@ -30,9 +30,9 @@ def gym_id(task: str) -> str:
 
 
 class GymEnv(gym.Env):
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 50}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": CONTROL_HZ}
 
-    def __init__(self, task: str, image_size=(240, 320), cameras=None, policy_hz: int = 50,
+    def __init__(self, task: str, image_size=(240, 320), cameras=None, policy_hz: int = CONTROL_HZ,
                  render_mode: str | None = None, **kwargs: Any):  # fmt: skip
         from sim_envs import make_env
 

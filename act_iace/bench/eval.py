@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from act_iace.data.aloha import CAMERAS as ALOHA_CAMERAS
 from act_iace.data.normalize import NormStats
 from act_iace.data.observation import ObservationSpec
 from act_iace.evaluation.latency import summarize_ms
@@ -32,7 +33,7 @@ from act_iace.evaluation.rollout import EvalSettings, evaluate
 from act_iace.models import MODELS, ModelConfig
 from act_iace.policy import ExecutionConfig, Policy
 
-CAMS4 = ["cam_high", "cam_low", "cam_left_wrist", "cam_right_wrist"]
+CAMS4 = list(ALOHA_CAMERAS)
 CAMS3 = ["cam_high", "cam_left_wrist", "cam_right_wrist"]
 CONFIGS = {
     "paper": ({}, CAMS4, (480, 640)),

@@ -20,11 +20,12 @@ import time
 import numpy as np
 import torch
 
+from act_iace.data.aloha import CAMERAS as ALOHA_CAMERAS
 from act_iace.data.normalize import NormStats
 from act_iace.models import MODELS, ModelConfig, count_parameters
 from act_iace.policy import ExecutionConfig, Policy
 
-CAMERAS = ["cam_high", "cam_low", "cam_left_wrist", "cam_right_wrist"]
+CAMERAS = list(ALOHA_CAMERAS)
 CONFIGS = {
     "cpu": (dict(hidden_dim=256, dim_feedforward=1024, nheads=8, enc_layers=4, chunk_size=100), (120, 160)),
     "paper": ({}, (480, 640)),
