@@ -78,7 +78,9 @@ class Trainer:
         self.cfg, self.dir, self.ctx, self.hooks = cfg, run_dir, ctx, list(hooks)
         t = cfg.train
         seed_everything(cfg.seed)
+        # cuDNN: benchmark off alone still lets it pick non-deterministic (atomic-add) kernels
         torch.backends.cudnn.benchmark = not t.deterministic
+        torch.backends.cudnn.deterministic = t.deterministic
         if ctx.device.type == "cpu":
             torch.set_flush_denormal(t.flush_denormal)  # process-wide; x86 SSE3 / ARM, else a no-op
         resume_from = resolve_checkpoint(run_dir.last) if cfg.resume else None
