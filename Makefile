@@ -7,7 +7,7 @@ export PYOPENGL_PLATFORM ?= egl
 RENDER_PKGS := libegl1 libegl-mesa0 libgl1-mesa-dri libopengl0 libosmesa6
 PYTEST_ARGS ?=
 
-.PHONY: setup system-deps venv test test-slow test-all lint format bench demo clean
+.PHONY: setup system-deps venv test test-slow test-all lint format bench demo gpu-check gpu-check-dry clean
 
 setup: system-deps venv  ## fresh machine: rendering libraries, .venv, project installed editable with dev extras
 
@@ -52,6 +52,12 @@ bench: venv  ## every benchmark; each prints one JSON object
 
 demo: venv  ## record 10 transfer_cube demos, train a small act policy, evaluate it, print the table (~7 min on 2 cores)
 	$(PY) experiments/demo.py
+
+gpu-check: venv  ## on one CUDA device, <= 8 min: cuda tests, paper-config benchmark, record + train + eval; one JSON
+	OMP_NUM_THREADS=2 $(PY) experiments/gpu_check.py $(GPU_CHECK_ARGS)
+
+gpu-check-dry: venv  ## the same plan at toy sizes on the CPU (CI runs it through tests/experiments/test_gpu_check.py)
+	OMP_NUM_THREADS=2 $(PY) experiments/gpu_check.py --dry $(GPU_CHECK_ARGS)
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache

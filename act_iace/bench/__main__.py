@@ -5,7 +5,7 @@ from __future__ import annotations
 import importlib
 import sys
 
-BENCHMARKS = ("data", "model", "train", "sim", "eval")
+BENCHMARKS = ("data", "model", "train", "sim", "eval", "gpu")
 
 
 def main(argv: list[str] | None = None) -> None:
