@@ -54,7 +54,7 @@ demo: venv  ## record 10 transfer_cube demos, train a small act policy, evaluate
 	$(PY) experiments/demo.py
 
 gpu-check: venv  ## on one CUDA device, <= 8 min: cuda tests, paper-config benchmark, record + train + eval; one JSON
-	OMP_NUM_THREADS=2 $(PY) experiments/gpu_check.py $(GPU_CHECK_ARGS)
+	$(PY) experiments/gpu_check.py $(GPU_CHECK_ARGS)
 
 gpu-check-dry: venv  ## the same plan at toy sizes on the CPU (CI runs it through tests/experiments/test_gpu_check.py)
 	OMP_NUM_THREADS=2 $(PY) experiments/gpu_check.py --dry $(GPU_CHECK_ARGS)

@@ -135,24 +135,25 @@ def bench_models(args: argparse.Namespace, device: torch.device) -> dict[str, An
         }
         if not args.compile:
             results[name]["variants"].update({v: {"skipped": "--no-compile"} for v in VARIANTS[2:]})
-    # eager fp32, bf16 and select_action for every model first; compilation (slow) after, while time lasts
-    for compiled in (False, True) if args.compile else (False,):
+    # eager fp32, bf16 and select_action for every model first; compilation (slow) after, while time
+    # lasts, each compiled variant on a fresh model (fp32 and bf16 graphs would share one recompile limit)
+    rounds = [("eager", "bf16")] + ([("compiled",), ("compiled_bf16",)] if args.compile else [])
+    for variants in rounds:
         for name, cfg in cfgs.items():
             if time.monotonic() > deadline:
                 break
             r = results[name]
-            flops = 3e9 * r["gflops_train_forward"]
             s = _Subject(cfg, hw, args.batch, device)
             r["params"] = count_parameters(s.policy.model)
-            if compiled:
+            if variants[0].startswith("compiled"):
                 s.policy.model.compile(backend=args.compile_backend)
-            for bf16 in (False, True):
-                variant = ("compiled_" if compiled else "") + ("bf16" if bf16 else "")
-                variant = variant.rstrip("_") or "eager"
+            for variant in variants:
                 if time.monotonic() > deadline:
                     break
+                flops = 3e9 * r["gflops_train_forward"]
+                bf16 = variant.endswith("bf16")
                 r["variants"][variant] = _guarded(_time_train, s, bf16, args.warmup, args.steps, flops)
-            if not compiled and time.monotonic() < deadline:
+            if variants[0] == "eager" and time.monotonic() < deadline:
                 r["select_action"] = _guarded(_time_control, s, args.infer_steps)
             del s
             if device.type == "cuda":
