@@ -73,12 +73,14 @@ class TrainConfig:
     warmup_steps: int = 0
     grad_clip: float | None = None
     device: str = "auto"
-    amp: bool = True  # bf16 autocast, CUDA only
+    amp: bool = True  # bf16 autocast: on CUDA, and on CPUs with bf16 units (training/precision.py)
     compile: bool = False  # torch.compile, CUDA only
     channels_last: bool = True  # NHWC backbone (same function, faster convolutions)
     pin_memory: bool = True  # CUDA only
     feature_cache: bool = False  # needs model.freeze_backbone; see act_iace/training/feature_cache.py
     feature_cache_dtype: str = "float32"
+    augment_shift: int = 0  # random shift of every training image by up to this many pixels (0: off)
+    keep_every_steps: int = 0  # > 0: also keep checkpoints/step_<N>/ every N steps (learning curves)
     deterministic: bool = True
     flush_denormal: bool = True  # CPU: treat denormal floats as 0 (Adam's tiny moments are 10-100x slower)
     progress: bool = True
@@ -117,6 +119,8 @@ class TrainConfig:
             "num_workers",
             "success_episodes",
             "success_seed_start",
+            "augment_shift",
+            "keep_every_steps",
         ):
             if getattr(self, key) < 0:
                 raise ValueError(f"train.{key}: must be >= 0, got {getattr(self, key)}")

@@ -1,4 +1,4 @@
-# eval.py's top config: `python eval.py run_dir=<run> [episodes=25 mode=chunked workers=1 ...]`.
+# eval.py's top config: `python eval.py run_dir=<run> [episodes=25 mode=ensemble workers=1 ...]`.
 # `eval=<profile>` picks conf/eval/<profile>.yaml; the top-level keys below default to the profile's
 # values and can be overridden one by one (`episodes=5`).
 defaults:

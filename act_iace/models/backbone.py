@@ -1,4 +1,9 @@
-"""ResNet18 image backbone with frozen batch norm and ImageNet normalisation inside.
+"""ResNet18 image backbone with ImageNet normalisation inside.
+
+Normalisation layers (`backbone_norm`): "frozen_bn" (ACT/DETR: batch-norm statistics fixed, the right
+choice on ImageNet weights; on a random init it is the identity) or "group_norm" (GroupNorm, 16 channels a
+group, the Diffusion Policy choice when a backbone is trained from scratch). `backbone_stages` 3 stops
+after layer3: 256 channels at total stride 16, so a 96x128 frame is 6x8 tokens instead of 3x4.
 
 Weights: an explicit `backbone_weights` path, else torchvision's ImageNet file in the local torch hub
 cache (`torch.hub.get_dir()/checkpoints/resnet18-f37072fd.pth`). Nothing is ever downloaded: when no
@@ -21,7 +26,16 @@ from act_iace.models.config import ModelConfig
 
 IMAGENET_MEAN = (0.485, 0.456, 0.406)
 IMAGENET_STD = (0.229, 0.224, 0.225)
-RESNET18_CHANNELS = 512
+RESNET18_CHANNELS = {3: 256, 4: 512}  # output channels by the number of residual stages kept
+
+
+def _is_norm_key(key: str) -> bool:
+    """A normalisation-layer entry of a torchvision resnet18 state dict (bn*, downsample.1)."""
+    return ".bn" in key or key.startswith("bn") or ".downsample.1." in key
+
+
+def _group_norm(channels: int) -> nn.GroupNorm:
+    return nn.GroupNorm(max(1, channels // 16), channels)
 
 
 def hub_cache_weights_path() -> Path:
@@ -39,19 +53,19 @@ def _read_state_dict(path: Path) -> dict[str, torch.Tensor]:
 
 
 class ResNet18Backbone(nn.Module):
-    """(B, 3, H, W) float in [0, 1] -> (B, 512, ceil(H/32), ceil(W/32)) layer4 features."""
-
-    num_channels = RESNET18_CHANNELS
+    """(B, 3, H, W) float in [0, 1] -> (B, C, h, w) features of the last kept stage: layer4 (C 512,
+    h = ceil(H/32)) or layer3 (C 256, h = ceil(H/16))."""
 
     def __init__(self, cfg: ModelConfig, load_pretrained: bool = True) -> None:
         super().__init__()
-        net = torchvision.models.resnet18(weights=None, norm_layer=FrozenBatchNorm2d)
+        norm = FrozenBatchNorm2d if cfg.backbone_norm == "frozen_bn" else _group_norm
+        net = torchvision.models.resnet18(weights=None, norm_layer=norm)
+        self.num_channels = RESNET18_CHANNELS[cfg.backbone_stages]
         self.pretrained_loaded = False
         if cfg.pretrained_backbone and load_pretrained:
             self.pretrained_loaded = self._load_pretrained(net, cfg.backbone_weights)
-        self.body = nn.Sequential(
-            net.conv1, net.bn1, net.relu, net.maxpool, net.layer1, net.layer2, net.layer3, net.layer4
-        )
+        stages = [net.layer1, net.layer2, net.layer3, net.layer4][: cfg.backbone_stages]
+        self.body = nn.Sequential(net.conv1, net.bn1, net.relu, net.maxpool, *stages)
         # Constants, not weights: kept out of the checkpoint so it carries only learned state.
         self.register_buffer("mean", torch.tensor(IMAGENET_MEAN).view(1, 3, 1, 1), persistent=False)
         self.register_buffer("std", torch.tensor(IMAGENET_STD).view(1, 3, 1, 1), persistent=False)
@@ -81,8 +95,11 @@ class ResNet18Backbone(nn.Module):
             )
             return False
         state = {k: v for k, v in _read_state_dict(path).items() if not k.startswith("fc.")}
+        group_norm = isinstance(net.bn1, nn.GroupNorm)
+        if group_norm:  # ImageNet batch-norm statistics have no GroupNorm counterpart: the convs only
+            state = {k: v for k, v in state.items() if not _is_norm_key(k)}
         missing, unexpected = net.load_state_dict(state, strict=False)
-        missing = [k for k in missing if not k.startswith("fc.")]
+        missing = [k for k in missing if not k.startswith("fc.") and not (group_norm and _is_norm_key(k))]
         if missing or unexpected:
             raise ValueError(
                 f"{path}: not a resnet18 state dict (missing {missing[:3]}, unexpected {unexpected[:3]})"

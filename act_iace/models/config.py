@@ -15,6 +15,7 @@ from typing import Any
 DEFAULT_CAMERAS = ("cam_high", "cam_low", "cam_left_wrist", "cam_right_wrist")
 BACKBONES = ("resnet18",)
 BACKBONE_TRAINABLE = ("layer2+", "all")
+BACKBONE_NORMS = ("frozen_bn", "group_norm")
 IACE_INPUTS = ("tokens", "cls", "none")
 IACE_MEMORIES = ("all", "global")
 
@@ -51,6 +52,8 @@ class ModelConfig:
     backbone_weights: str | None = None  # explicit path to a resnet18 state dict (.pth or .safetensors)
     freeze_backbone: bool = False
     backbone_trainable: str = "layer2+"  # unless frozen: "layer2+" (ACT/DETR: conv1..layer1 fixed) | "all"
+    backbone_norm: str = "frozen_bn"  # "frozen_bn" (ACT) | "group_norm" (for training from scratch)
+    backbone_stages: int = 4  # residual stages kept: 4 (stride 32, ACT) | 3 (stride 16, 256 channels)
 
     def __post_init__(self) -> None:
         self.camera_names = list(self.camera_names)
@@ -90,6 +93,8 @@ class ModelConfig:
             "iace_memory": IACE_MEMORIES,
             "activation": ("relu", "gelu"),
             "backbone_trainable": BACKBONE_TRAINABLE,
+            "backbone_norm": BACKBONE_NORMS,
+            "backbone_stages": (3, 4),
         }
         for key, allowed in choices.items():
             if getattr(self, key) not in allowed:

@@ -35,7 +35,8 @@ class ExecutionConfig:
     """How `select_action` turns chunks into one action per control step.
 
     mode "ensemble": query every step, temporal ensembling with weights exp(-k * i), i = 0 oldest.
-    mode "chunk": query every `n_steps` steps (default chunk_size) and play the chunk open loop.
+    mode "chunk": query every `n_steps` steps and play the chunk open loop; `n_steps` is capped at the
+    chunk size (None: the whole chunk), so one setting (e.g. 25) serves models with any chunk size.
     """
 
     mode: str = "ensemble"
@@ -65,9 +66,6 @@ class Policy(nn.Module):
         self.model_cfg = model_cfg
         self.norm_stats = norm_stats
         self.execution = execution or ExecutionConfig()
-        n = self.execution.n_steps
-        if n is not None and n > model_cfg.chunk_size:
-            raise ValueError(f"ExecutionConfig.n_steps: {n} exceeds chunk_size={model_cfg.chunk_size}")
         self.model = build_model(model_cfg, load_pretrained=load_pretrained)
         for name in NORM_FIELDS:
             value = torch.as_tensor(np.asarray(getattr(norm_stats, name), dtype=np.float32))
@@ -143,7 +141,11 @@ class Policy(nn.Module):
     def select_action(self, obs: dict[str, Any]) -> np.ndarray:
         """One observation (batch of 1) -> the action (D,) float32 to execute now, in raw units."""
         ex = self.execution
-        n = 1 if ex.mode == "ensemble" else ex.n_steps or self.model_cfg.chunk_size
+        n = (
+            1
+            if ex.mode == "ensemble"
+            else min(ex.n_steps or self.model_cfg.chunk_size, self.model_cfg.chunk_size)
+        )
         if self._step % n == 0:
             chunk = self.predict_chunk(obs)
             if chunk.shape[0] != 1:

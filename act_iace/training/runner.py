@@ -56,7 +56,12 @@ def run(cfg: RunConfig, run_dir: str | Path, hooks: Sequence[CheckpointHook] = (
                 rd.truncate_metrics(trainer.progress.step)
             atomic_write_text(rd.root / "norm_stats.json", trainer.data.norm_stats.to_json() + "\n")
             trainer.data.split.save(rd.root / "split.json")
-            rd.write_run_json("running", step=trainer.progress.step, total_steps=trainer.total_steps)
+            rd.write_run_json(
+                "running",
+                step=trainer.progress.step,
+                total_steps=trainer.total_steps,
+                precision=trainer.precision,
+            )
         summary = trainer.fit()
         if ctx.is_main:
             rd.write_run_json(

@@ -9,7 +9,6 @@ uninterrupted run would have done (CPU, same seed, same world size).
 
 from __future__ import annotations
 
-import contextlib
 import math
 import random
 import time
@@ -24,6 +23,8 @@ from torch import nn
 from torch.nn.parallel import DistributedDataParallel
 from tqdm import tqdm
 
+from act_iace.atomic import atomic_write_json
+from act_iace.data.augment import random_shift
 from act_iace.data.loader import BatchLoader
 from act_iace.policy import Policy
 from act_iace.training.checkpoint import read_train_state, resolve_checkpoint, write_checkpoint
@@ -33,6 +34,7 @@ from act_iace.training.feature_cache import FeatureCache
 from act_iace.training.hooks import CheckpointHook
 from act_iace.training.logger import MetricsLogger
 from act_iace.training.optim import build_optimizer, build_scheduler, load_optimizer_state
+from act_iace.training.precision import autocast, training_precision
 from act_iace.training.run_config import RunConfig
 from act_iace.training.run_dir import RunDir
 from act_iace.training.sampler import ResumableSampler
@@ -44,6 +46,9 @@ def seed_everything(seed: int) -> None:
     random.seed(seed)
     np.random.seed(seed % 2**32)
     torch.manual_seed(seed)
+
+
+SNAPSHOT_FILE = "train_time.json"
 
 
 class NonFiniteLossError(RuntimeError):
@@ -58,6 +63,7 @@ class Progress:
     best_val: float = math.inf
     best_step: int = -1
     world_size: int = 1
+    train_wall_s: float = 0.0  # seconds inside fit() over every process of this run (resumes add up)
 
 
 class _LossModule(nn.Module):
@@ -89,6 +95,7 @@ class Trainer:
             self.policy = Policy(cfg.model, self.data.norm_stats)
         self.policy.to(ctx.device)
         self.cuda = ctx.device.type == "cuda"
+        self.precision = training_precision(ctx.device, t.amp)
         if t.channels_last:  # NHWC convolutions: faster with cuDNN and with oneDNN on CPUs
             self.policy.model.backbone.to(memory_format=torch.channels_last)
         if self.cuda and t.compile:
@@ -135,22 +142,22 @@ class Trainer:
             dataset, t.batch_size, sampler, workers=t.num_workers, pin_memory=self.cuda and t.pin_memory
         )
 
-    def _to_device(self, batch: dict[str, Any]) -> dict[str, Any]:
+    def _to_device(self, batch: dict[str, Any], augment: bool = False) -> dict[str, Any]:
         dev = self.ctx.device
         out = {k: v.to(dev, non_blocking=True) for k, v in batch.items() if k != "images"}
         if self.features is not None:
             out["features"] = self.features.lookup(batch["frame"]).to(dev, non_blocking=True)
         else:
             images = batch["images"].to(dev, non_blocking=True)
-            if self.cfg.train.channels_last:  # NHWC per image: (B, N, 3, H, W) with C innermost
+            if augment and self.cfg.train.augment_shift:  # its output is already channels-last
+                images = random_shift(images, self.cfg.train.augment_shift)
+            elif self.cfg.train.channels_last:  # NHWC per image: (B, N, 3, H, W) with C innermost
                 images = images.permute(0, 1, 3, 4, 2).contiguous().permute(0, 1, 4, 2, 3)
             out["images"] = images
         return out
 
     def _autocast(self):
-        if self.cuda and self.cfg.train.amp:
-            return torch.autocast("cuda", dtype=torch.bfloat16)
-        return contextlib.nullcontext()
+        return autocast(self.ctx.device, self.precision)
 
     # ---- state ---------------------------------------------------------------------------------
     def _train_state(self) -> dict[str, Any]:
@@ -196,11 +203,23 @@ class Trainer:
         if self.ctx.is_main:
             write_checkpoint(self.dir.best, self.policy.save)
 
+    def save_snapshot(self) -> None:
+        """checkpoints/step_<N>/: the policy alone, plus the training time it took (learning curves)."""
+        if self.ctx.is_main:
+            p = self.progress
+            timing = {"step": p.step, "train_wall_s": round(p.train_wall_s, 2), "precision": self.precision}
+
+            def save(directory: Path) -> None:
+                self.policy.save(directory)
+                atomic_write_json(directory / SNAPSHOT_FILE, timing)
+
+            write_checkpoint(self.dir.checkpoints / f"step_{p.step:06d}", save)
+
     # ---- steps ---------------------------------------------------------------------------------
     def train_step(self, batch: dict[str, Any]) -> dict[str, float]:
         self.loss_module.train()
         with self._autocast():
-            loss, parts = self.loss_module(self._to_device(batch))
+            loss, parts = self.loss_module(self._to_device(batch, augment=True))
         bad = broadcast_flag(not bool(torch.isfinite(loss.detach()).item()), self.ctx)
         if bad:
             values = {k: float(v) for k, v in parts.items()}
@@ -239,8 +258,23 @@ class Trainer:
             for k, v in parts.items():
                 totals[k] = totals.get(k, 0.0) + v.float() * n
             count += n
+        out = {f"val/{k}": float(all_reduce_mean(v / max(count, 1), self.ctx)) for k, v in totals.items()}
+        first = self._first_frames_l1()
+        if first is not None:
+            out["val/l1_first"] = first
         self.policy.train()
-        return {f"val/{k}": float(all_reduce_mean(v / max(count, 1), self.ctx)) for k, v in totals.items()}
+        return out
+
+    def _first_frames_l1(self) -> float | None:
+        """L1 of the chunk predicted at each validation episode's first frame: where the reach is decided,
+        and where the average over every step (val/l1) hides large errors. Eval mode, no RNG draws."""
+        val = self.data.val
+        starts = np.flatnonzero(np.isin(val.frames, val.cache.offsets[:-1]))
+        if starts.size == 0 or self.ctx.distributed:  # tiny per-rank subsets would not be comparable
+            return None
+        with self._autocast():
+            _, parts = self.policy.compute_loss(self._to_device(val.gather(starts)))
+        return float(parts["l1"])
 
     # ---- loop ----------------------------------------------------------------------------------
     def fit(self) -> dict[str, Any]:
@@ -253,6 +287,7 @@ class Trainer:
             dynamic_ncols=True,
         )
         tick, tick_samples = time.perf_counter(), 0
+        fit_start, wall_before = tick, p.train_wall_s
         while p.step < self.total_steps:
             self.sampler.set_position(p.epoch, p.epoch_pos)
             for batch in self.loader:
@@ -266,6 +301,7 @@ class Trainer:
                     p.epoch, p.epoch_pos = p.epoch + 1, 0
                 final = p.step >= self.total_steps
                 bar.update(1)
+                p.train_wall_s = wall_before + time.perf_counter() - fit_start
                 if p.step % t.log_every_steps == 0 or final:
                     now = time.perf_counter()
                     metrics["train/lr"] = self.optimizer.param_groups[0]["lr"]
@@ -281,6 +317,8 @@ class Trainer:
                         if val["val/loss"] < p.best_val:
                             p.best_val, p.best_step = val["val/loss"], p.step
                             self.save_best()
+                if t.keep_every_steps and (p.step % t.keep_every_steps == 0 or final):
+                    self.save_snapshot()
                 if self._due(t.ckpt_every_steps, epoch_end, final):
                     self.save_last()
                 if final:

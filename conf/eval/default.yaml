@@ -1,10 +1,12 @@
 # Evaluation profile (group `eval`): read by eval.py, and composed by training's config.yaml so that a
-# run's config records how it is meant to be evaluated. The paper: 25 episodes, temporal ensembling.
+# run's config records how it is meant to be evaluated. Default: chunked execution, a new chunk every
+# 25 policy steps (1 s at 25 Hz), which measured far above temporal ensembling on CPU-trained policies
+# (docs/results.md, "Execution mode"); the paper's temporal ensembling is `eval=ensemble`.
 episodes: 25
-mode: ensemble      # ensemble: temporal ensembling, weights exp(-k * i), i = 0 the oldest prediction
-                    # chunk: play each predicted chunk open loop, a new chunk every `chunk_steps`
+mode: chunk         # chunk: play each predicted chunk open loop, a new chunk every `chunk_steps`
+                    # ensemble: temporal ensembling, weights exp(-k * i), i = 0 the oldest prediction
 k: 0.01
-chunk_steps: null   # chunk mode: policy steps per chunk; null = the model's chunk size
+chunk_steps: 25     # chunk mode: policy steps per chunk; null = the model's chunk size
 workers: 2          # processes, each loads the policy and builds its own env
 threads: 1          # torch threads per worker
 videos: 2           # mp4 of the first N episodes (all cameras tiled); 0 = none

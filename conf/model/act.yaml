@@ -26,6 +26,8 @@ pretrained_backbone: true       # ImageNet weights from the local torch hub cach
 backbone_weights: null          # explicit path to resnet18 weights (.pth / .safetensors)
 freeze_backbone: false
 backbone_trainable: layer2+           # when not frozen: layer2+ (ACT/DETR: conv1/bn1/layer1 fixed) | all
+backbone_norm: frozen_bn             # frozen_bn (ACT) | group_norm (training from scratch)
+backbone_stages: 4                  # residual stages: 4 (stride 32, ACT) | 3 (stride 16)
 optim:                          # read by the training worker (AdamW)
   lr: 1.0e-5
   lr_backbone: 1.0e-5

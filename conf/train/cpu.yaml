@@ -1,8 +1,9 @@
 # @package _global_
-# Learns something useful on a 2-core CPU in about an hour: small images, three cameras (both wrist
-# cameras, which the IACE models need, plus the top camera), a smaller transformer, and a frozen
-# ResNet18 whose features are computed once per frame and cached (a deviation from the paper's
-# end-to-end training, see docs/training.md).
+# The CPU recipe (docs/training.md, "what matters at CPU scale"): learns transfer_cube on 2 cores without
+# pretrained weights. Small images, three cameras (both wrist cameras, which the IACE models need, plus
+# the top camera), a smaller transformer, and a ResNet18 trained end to end from random init with
+# GroupNorm, cut after layer3 (a 96x128 frame is 6x8 tokens), random-shift augmentation, bf16 autocast
+# on CPUs with bf16 units (fp32 elsewhere), and a step budget rather than epochs.
 model:
   hidden_dim: 256
   dim_feedforward: 1024
@@ -11,19 +12,24 @@ model:
   iace_layers: 2
   dec_layers: 1
   chunk_size: 50
-  freeze_backbone: true
+  pretrained_backbone: false      # nothing to load offline; say so rather than warn
+  freeze_backbone: false
+  backbone_trainable: all
+  backbone_norm: group_norm
+  backbone_stages: 3
   optim:
     lr: 1.0e-4
+    lr_backbone: 1.0e-4
 task:
   cameras: [cam_high, cam_left_wrist, cam_right_wrist]
   image_size: [96, 128]
 train:
   profile: cpu
   batch_size: 16
-  epochs: 40
-  max_steps: 9000
-  val_fraction: 0.2
-  val_every_steps: 0
+  epochs: null
+  max_steps: 4000
+  val_fraction: 0.1
+  val_every_steps: 500
   val_max_batches: 20
   ckpt_every_steps: 500
   log_every_steps: 20
@@ -32,10 +38,11 @@ train:
   warmup_steps: 100
   grad_clip: 10.0
   device: cpu
-  amp: false
+  amp: true                       # bf16 where the CPU has bf16 units (run.json "precision" says which ran)
   compile: false
-  feature_cache: true
-  feature_cache_dtype: float16
+  feature_cache: false
+  augment_shift: 4
+  keep_every_steps: 0             # > 0: also keep checkpoints/step_<N>/ (learning curves)
   # rank by success (0 = off): roll every success_every-th checkpoints/last out in sim for
   # success_episodes episodes (seeds from 200000, disjoint from eval's) and keep the success_top_k best
   # under checkpoints/top/ (`python eval.py run_dir=... checkpoint=top`)

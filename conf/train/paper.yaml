@@ -30,6 +30,8 @@ train:
   channels_last: true
   pin_memory: true
   feature_cache: false
+  augment_shift: 0
+  keep_every_steps: 0
   # rank by success (0 = off): roll every success_every-th checkpoints/last out in sim for
   # success_episodes episodes (seeds from 200000, disjoint from eval's) and keep the success_top_k best
   # under checkpoints/top/ (`python eval.py run_dir=... checkpoint=top`)

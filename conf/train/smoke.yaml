@@ -35,6 +35,8 @@ train:
   amp: false
   compile: false
   feature_cache: false
+  augment_shift: 0
+  keep_every_steps: 0
   progress: false
   # rank by success (0 = off): roll every success_every-th checkpoints/last out in sim for
   # success_episodes episodes (seeds from 200000, disjoint from eval's) and keep the success_top_k best

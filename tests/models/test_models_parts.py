@@ -114,6 +114,25 @@ def test_backbone_normalises_and_freezes() -> None:
     assert backbone(x).shape == (1, 512, 2, 2)
 
 
+def test_backbone_group_norm_and_three_stages() -> None:
+    backbone = ResNet18Backbone(tiny_config("act", backbone_norm="group_norm", backbone_stages=3))
+    norms = [m for m in backbone.modules() if isinstance(m, torch.nn.GroupNorm)]
+    assert norms and not any(isinstance(m, FrozenBatchNorm2d) for m in backbone.modules())
+    assert all(m.num_channels // m.num_groups == 16 for m in norms if m.num_channels >= 16)
+    assert backbone.num_channels == 256
+    assert backbone(torch.rand(2, 3, 96, 128)).shape == (2, 256, 6, 8)  # stride 16
+
+
+def test_group_norm_backbone_takes_the_convolutions_of_explicit_weights(tmp_path) -> None:
+    ref = torchvision.models.resnet18(weights=None)
+    path = tmp_path / "r18.safetensors"
+    save_file({k: v.contiguous() for k, v in ref.state_dict().items()}, str(path))
+    cfg = tiny_config("act", pretrained_backbone=True, backbone_weights=str(path), backbone_norm="group_norm")
+    backbone = ResNet18Backbone(cfg)
+    assert backbone.pretrained_loaded
+    torch.testing.assert_close(backbone.body[4][0].conv1.weight, ref.layer1[0].conv1.weight, rtol=0, atol=0)
+
+
 def test_sine_2d_is_unique_per_cell() -> None:
     pos = sine_2d(3, 4, 32)
     assert pos.shape == (12, 32)

@@ -155,8 +155,19 @@ def test_chunked_execution_queries_every_n_steps() -> None:
 def test_execution_config_errors() -> None:
     with pytest.raises(ValueError, match="ExecutionConfig.mode: unknown 'bogus'"):
         ExecutionConfig(mode="bogus")
-    with pytest.raises(ValueError, match="ExecutionConfig.n_steps: 7 exceeds chunk_size=6"):
-        make_policy("act", mode="chunk", n_steps=7)
+    with pytest.raises(ValueError, match="ExecutionConfig.n_steps: must be >= 1"):
+        ExecutionConfig(mode="chunk", n_steps=0)
+
+
+def test_chunk_steps_longer_than_the_chunk_play_the_whole_chunk() -> None:
+    policy = make_policy("act", mode="chunk", n_steps=25).eval()  # chunk_size 6
+    calls = []
+    real = policy.predict_chunk
+    policy.predict_chunk = lambda obs: calls.append(1) or real(obs)
+    x = batch(0, b=1)
+    for _ in range(13):
+        policy.select_action({"qpos": x["qpos"], "images": x["images"]})
+    assert len(calls) == 3  # steps 0, 6 and 12
 
 
 def test_select_action_refuses_a_batch() -> None:

@@ -64,9 +64,22 @@ def test_profiles_hold_their_recipes():
     assert not paper.model.freeze_backbone and not paper.train.feature_cache
     cpu = _typed(["train=cpu"])
     assert cpu.model.hidden_dim == 256 and cpu.model.dim_feedforward == 1024
-    assert cpu.model.freeze_backbone and cpu.train.feature_cache and max(cpu.task.image_size) <= 160
+    assert not cpu.model.freeze_backbone and cpu.model.backbone_trainable == "all"
+    assert (cpu.model.backbone_norm, cpu.model.backbone_stages, cpu.model.pretrained_backbone) == (
+        "group_norm",
+        3,
+        False,
+    )
+    assert cpu.optim.lr == cpu.optim.lr_backbone == 1e-4  # a random-init backbone learns at the full rate
+    assert cpu.train.amp and cpu.train.augment_shift > 0 and not cpu.train.feature_cache
+    assert max(cpu.task.image_size) <= 160 and cpu.train.epochs is None and cpu.train.max_steps > 0
     # a command-line override still beats the profile
     assert _typed(["train=cpu", "model.hidden_dim=128"]).model.hidden_dim == 128
+
+
+def test_augmentation_needs_images_not_cached_features():
+    with pytest.raises(ValueError, match="train.augment_shift: needs images"):
+        _typed(["train=cpu", "model.freeze_backbone=true", "train.feature_cache=true"])
 
 
 @pytest.mark.parametrize("group,bad", [("model", "transformerx"), ("task", "fold_socks"), ("train", "gpu9")])

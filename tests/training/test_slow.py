@@ -32,9 +32,9 @@ def _train_losses(run: Path) -> dict[int, float]:
     return {r["step"]: r["train/loss"] for r in records if "train/loss" in r}
 
 
-@pytest.mark.parametrize("cache", [False, True], ids=["end_to_end", "feature_cache"])
+@pytest.mark.parametrize("variant", ["end_to_end", "feature_cache", "cpu_recipe"])
 def test_resume_after_sigkill_matches_an_uninterrupted_run(
-    tiny_dataset: Path, tmp_path: Path, run_train, cache
+    tiny_dataset: Path, tmp_path: Path, run_train, variant
 ):
     common = [
         "model=iace_split",
@@ -45,8 +45,15 @@ def test_resume_after_sigkill_matches_an_uninterrupted_run(
         "train.ckpt_every_steps=3",
         "train.val_every_steps=4",
     ]
-    if cache:
+    if variant == "feature_cache":
         common += ["model.freeze_backbone=true", "train.feature_cache=true"]
+    if variant == "cpu_recipe":  # the cpu profile's parts: GroupNorm, layer3 cut, random shift, bf16 if any
+        common += [
+            "model.backbone_norm=group_norm",
+            "model.backbone_stages=3",
+            "model.backbone_trainable=all",
+        ]
+        common += ["train.augment_shift=2", "train.amp=true", "train.keep_every_steps=10"]
     full, killed = tmp_path / "full", tmp_path / "killed"
     run_train([*common, f"hydra.run.dir={full}"], cwd=tmp_path)
 
@@ -85,6 +92,10 @@ def test_resume_after_sigkill_matches_an_uninterrupted_run(
         load_file(killed / "checkpoints/best/policy.safetensors"),
     )
     assert _train_losses(killed) == _train_losses(full)  # every step logged once, same values
+    if variant == "cpu_recipe":  # snapshots written before and after the kill equal the uninterrupted ones
+        for step in (10, 20, 30, 40):
+            snap = f"checkpoints/step_{step:06d}/policy.safetensors"
+            _assert_same_tensors(load_file(full / snap), load_file(killed / snap))
 
 
 def test_ddp_two_ranks_end_with_identical_weights(tiny_dataset: Path, tmp_path: Path):

@@ -116,3 +116,23 @@ def test_feature_cache_run_learns(tiny_dataset: Path, tmp_path: Path, run_train,
     ]
     assert len(losses) == 40
     assert sum(losses[-5:]) / 5 < 0.85 * sum(losses[:5]) / 5, losses
+
+
+def test_snapshots_keep_the_policy_and_its_training_time(tiny_dataset: Path, tmp_path: Path, run_train):
+    run = tmp_path / "run"
+    args = ["train=smoke", f"task.dataset_dir={tiny_dataset}", "train.epochs=null", "train.max_steps=7"]
+    run_train([*args, "train.keep_every_steps=3", f"hydra.run.dir={run}"], cwd=tmp_path)
+    snaps = sorted((run / "checkpoints").glob("step_*"))
+    assert [s.name for s in snaps] == ["step_000003", "step_000006", "step_000007"]  # and the final step
+    times = [read_json(s / "train_time.json") for s in snaps]
+    assert [t["step"] for t in times] == [3, 6, 7]
+    assert 0 < times[0]["train_wall_s"] <= times[1]["train_wall_s"] <= times[2]["train_wall_s"]
+    assert times[0]["precision"] in ("bf16", "fp32")
+    assert read_json(run / "run.json")["precision"] == "fp32"  # the smoke profile has amp off
+    final, last = (
+        Policy.load(snaps[-1]).model.state_dict(),
+        Policy.load(run / "checkpoints/last").model.state_dict(),
+    )
+    assert all(torch.equal(final[k], last[k]) for k in final)
+    val = [json.loads(line) for line in (run / "metrics.jsonl").read_text().splitlines()]
+    assert any("val/l1_first" in r for r in val)  # the first-frame chunk error is logged with validation

@@ -1,0 +1,7 @@
+# The paper's (and ACT's) execution: query the policy every step and average every prediction made
+# for that step, weights exp(-k * i) with i = 0 the oldest (temporal ensembling, k = 0.01).
+defaults:
+  - default
+  - _self_
+mode: ensemble
+k: 0.01
