@@ -223,3 +223,34 @@ def test_torchrun_train_py_leaves_one_run_directory(tiny_dataset: Path, tmp_path
     run = tmp_path / "outputs" / "run_r0"
     assert json.loads((run / "run.json").read_text())["world_size"] == 2
     assert (run / ".hydra" / "config.yaml").is_file() and (run / "checkpoints" / "last").is_dir()
+
+
+def test_a_tiny_cpu_recipe_learns_on_tiny_data(tiny_dataset: Path, tmp_path: Path, run_train):
+    """The `cpu` profile at tiny sizes: the L1 falls; the policy is the recipe's (GroupNorm, no layer4)."""
+    from act_iace.policy import Policy
+    from act_iace.training.precision import cpu_bf16_flags
+
+    run = tmp_path / "recipe"
+    tiny = ["model.hidden_dim=32", "model.dim_feedforward=64", "model.nheads=2", "model.enc_layers=1"]
+    tiny += [
+        "model.local_enc_layers=1",
+        "model.iace_layers=1",
+        "model.chunk_size=8",
+        "task.image_size=[24,32]",
+    ]
+    run_train(
+        ["model=iace_split", "train=cpu", f"task.dataset_dir={tiny_dataset}", *tiny, "train.max_steps=150",
+         "train.warmup_steps=10", "train.val_every_steps=75", "train.log_every_steps=10", "model.kl_weight=1",
+         "train.batch_size=8", "model.optim.lr=1e-3", "model.optim.lr_backbone=1e-3", f"hydra.run.dir={run}"],
+        cwd=tmp_path,
+    )  # fmt: skip
+    records = [json.loads(line) for line in (run / "metrics.jsonl").read_text().splitlines()]
+    l1 = [r["train/l1"] for r in records if "train/l1" in r]
+    assert sum(l1[-3:]) < 0.7 * sum(l1[:3]), l1  # 0.58 measured (bf16, AMX)
+    info = json.loads((run / "run.json").read_text())
+    assert info["precision"] == ("bf16" if cpu_bf16_flags() else "fp32")
+    policy = Policy.load(run / "checkpoints" / "last")
+    assert policy.model_cfg.backbone_norm == "group_norm" and policy.model_cfg.backbone_stages == 3
+    keys = policy.model.state_dict().keys()
+    assert not any(".body.7." in k for k in keys)  # layer4 is not built
+    assert all(not isinstance(m, torch.nn.BatchNorm2d) for m in policy.model.modules())
