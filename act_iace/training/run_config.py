@@ -59,12 +59,12 @@ def run_config_from_dict(values: dict[str, Any]) -> RunConfig:
                 f"{', '.join(missing)} (cameras: {', '.join(task.cameras)}); valid models for these cameras: "
                 f"{', '.join(valid)}"
             )
-    if train.feature_cache and train.augment_shift:
-        raise ValueError("train.augment_shift: needs images, not cached features (train.feature_cache=false)")
     if train.feature_cache and not model.freeze_backbone:
         raise ValueError(
             "train.feature_cache: needs model.freeze_backbone=true (features of a trained backbone change)"
         )
+    if train.feature_cache and train.augment_shift:
+        raise ValueError("train.augment_shift: needs images, not cached features (train.feature_cache=false)")
     return RunConfig(
         model=model,
         optim=optim,
