@@ -11,6 +11,7 @@ import hydra
 from omegaconf import DictConfig, OmegaConf
 
 from act_iace.evaluation.rollout import EvalSettings, evaluate
+from act_iace.user_errors import UserError, config_values, run_main
 
 
 @hydra.main(config_path="conf", config_name="evaluate", version_base="1.3")
@@ -19,12 +20,14 @@ def main(cfg: DictConfig) -> None:
     profile = values.pop("eval")
     unknown = sorted(set(profile) - set(EvalSettings.__dataclass_fields__))
     if unknown:
-        raise SystemExit(f"eval.py: conf/eval profile: unknown keys {unknown}")
+        raise UserError(f"conf/eval profile: unknown keys {unknown}")
     run_dir = values.pop("run_dir")
-    results = evaluate(run_dir, EvalSettings(**values))
+    with config_values():
+        settings = EvalSettings(**values)
+    results = evaluate(run_dir, settings)
     keys = ("model", "task", "episodes", "stage_successes", "successes", "latency_ms")
     print(json.dumps({k: results[k] for k in keys}))
 
 
 if __name__ == "__main__":
-    main()
+    run_main(main, "eval.py")

@@ -10,6 +10,8 @@ import json
 import hydra
 from omegaconf import DictConfig, OmegaConf
 
+from act_iace.user_errors import config_values, run_main
+
 
 @hydra.main(config_path="conf", config_name="record", version_base="1.3")
 def main(cfg: DictConfig) -> None:
@@ -18,9 +20,11 @@ def main(cfg: DictConfig) -> None:
     fields = OmegaConf.to_container(cfg, resolve=True)
     fields.pop("hydra", None)
     fields["task"] = fields["task"]["name"]
-    summary = record_episodes(RecordConfig(**fields))
+    with config_values():
+        record_cfg = RecordConfig(**fields)
+    summary = record_episodes(record_cfg)
     print(json.dumps({k: v for k, v in summary.items() if k not in ("episodes", "config")}))
 
 
 if __name__ == "__main__":
-    main()
+    run_main(main, "record.py")

@@ -19,6 +19,7 @@ from act_iace.config import register_resolvers
 from act_iace.evaluation.rollout import EvalSettings, success_rate
 from act_iace.training import RunConfig, load_run_config, run
 from act_iace.training.hooks import TopKBySuccess
+from act_iace.user_errors import config_values, run_main
 
 register_resolvers()  # module level: joblib/submitit workers import this file to find `main`
 
@@ -61,7 +62,8 @@ def success_hooks(cfg: RunConfig, run_dir: str) -> list[TopKBySuccess]:
 
 @hydra.main(config_path="conf", config_name="config", version_base="1.3")
 def main(cfg: DictConfig) -> float | None:
-    run_cfg = load_run_config(OmegaConf.to_container(cfg, resolve=True))
+    with config_values():
+        run_cfg = load_run_config(OmegaConf.to_container(cfg, resolve=True))
     run_dir = run_cfg.resume or HydraConfig.get().runtime.output_dir
     if os.environ.get("RANK", "0") != "0":
         drop_rank_output_dir(Path(HydraConfig.get().runtime.output_dir))
@@ -70,4 +72,4 @@ def main(cfg: DictConfig) -> float | None:
 
 
 if __name__ == "__main__":
-    main()
+    run_main(main, "train.py")

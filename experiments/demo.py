@@ -64,4 +64,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from act_iace.user_errors import run_main
+
+    sys.exit(run_main(main, "experiments/demo.py"))

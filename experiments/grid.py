@@ -31,4 +31,6 @@ def main(cfg: DictConfig) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    from act_iace.user_errors import run_main
+
+    run_main(main, "experiments/grid.py")

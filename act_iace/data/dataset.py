@@ -17,8 +17,7 @@ import torch
 from torch.utils.data import Dataset
 
 from act_iace.data.cache import DEFAULT_MEMORY_BUDGET, EpisodeCache
-from act_iace.data.episode import list_episodes
-from act_iace.data.errors import EpisodeFormatError
+from act_iace.data.episode import list_episodes, no_episodes_error
 from act_iace.data.normalize import NormStats
 from act_iace.data.split import Split
 
@@ -130,7 +129,7 @@ def build_datasets(
     if max_episodes is not None:
         paths = paths[: int(max_episodes)]
     if not paths:
-        raise EpisodeFormatError(data_dir, "/", "no episode_*.hdf5 files")
+        raise no_episodes_error(data_dir)
     names = [p.name for p in paths]
     if split is None:
         split = Split.make(names, val_fraction, seed)

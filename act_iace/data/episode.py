@@ -239,6 +239,16 @@ def list_episodes(directory: str | Path) -> list[Path]:
     return [p for _, p in sorted(found)]
 
 
+def no_episodes_error(directory: str | Path) -> EpisodeFormatError:
+    """The error for a directory without ``episode_<N>.hdf5`` files, naming the HDF5 files it does hold."""
+    others = sorted(p.name for p in Path(directory).glob("*.hdf5"))
+    problem = "no episode_<N>.hdf5 files (the rule: episode_ then a number, e.g. episode_0.hdf5)"
+    if others:
+        shown = ", ".join(others[:3]) + (f" and {len(others) - 3} more" if len(others) > 3 else "")
+        problem += f"; found {len(others)} other .hdf5 file(s): {shown}; rename them to match"
+    return EpisodeFormatError(directory, "/", problem)
+
+
 def _check_array(path: Path, key: str, arr: np.ndarray, length: int, ndim: int) -> None:
     if arr.ndim != ndim:
         raise EpisodeFormatError(path, key, f"expected {ndim}-D array, got shape {arr.shape}")

@@ -8,8 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from act_iace.data.episode import EpisodeReader, list_episodes
-from act_iace.data.errors import EpisodeFormatError
+from act_iace.data.episode import EpisodeReader, list_episodes, no_episodes_error
 
 _DECODE_BLOCK = 64  # frames decoded at a time when validating (bounded memory)
 
@@ -51,7 +50,7 @@ def summarize(
     if path.is_dir():
         paths = list_episodes(path)
         if not paths:
-            raise EpisodeFormatError(path, "/", "no episode_*.hdf5 files")
+            raise no_episodes_error(path)
     else:
         paths = [path]
     episodes = []

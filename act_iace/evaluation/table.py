@@ -256,6 +256,12 @@ def main(argv: list[str] | None = None) -> int:
     table = build_table(find_runs(args.outputs), checkpoint=args.checkpoint)
     for p in table.problems:
         print(f"warning: {p}", file=sys.stderr)
+    if not table.cells:
+        print(
+            f"table: {args.outputs}: no evaluated runs (no eval/eval_results.json below it)",
+            file=sys.stderr,
+        )
+        return 2
     text = FORMATTERS[args.format](table)
     if args.out is None:
         sys.stdout.write(text)
@@ -268,4 +274,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from act_iace.user_errors import run_main
+
+    sys.exit(run_main(main, "table"))

@@ -6,12 +6,13 @@ import json
 import sys
 
 from act_iace.models.summary import format_table, summary_table
+from act_iace.user_errors import UserError, run_main
 
 
 def main(argv: list[str] | None = None) -> None:
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or argv[0] != "summary" or set(argv[1:]) - {"--json"}:
-        sys.exit("usage: python -m act_iace.models summary [--json]")
+        raise UserError("usage: python -m act_iace.models summary [--json]")
     rows = summary_table()
     if "--json" in argv:
         print(json.dumps(rows, indent=2))
@@ -21,4 +22,4 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_main(main, "act_iace.models")

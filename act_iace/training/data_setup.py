@@ -12,6 +12,7 @@ from act_iace.data.dataset import ChunkDataset, build_datasets
 from act_iace.data.normalize import NormStats
 from act_iace.data.split import Split
 from act_iace.training.run_config import RunConfig
+from act_iace.user_errors import UserError
 
 
 @dataclass
@@ -27,9 +28,24 @@ class TrainData:
         self.train.with_images = self.val.with_images = False
 
 
+def require_recorded(dataset_dir: str | Path, task: str) -> None:
+    """A missing or HDF5-less dataset directory: say which command records it (the data layer explains
+    what is wrong with files that are there)."""
+    directory = Path(dataset_dir)
+    if directory.is_dir() and any(directory.glob("*.hdf5")):
+        return
+    state = "no .hdf5 files in it" if directory.is_dir() else "no such directory"
+    out = "" if directory == Path("data") / task else f" out_dir={directory}"
+    raise UserError(
+        f"task.dataset_dir {directory}: {state}; record the demonstrations first: "
+        f"python record.py task={task}{out}"
+    )
+
+
 def build_data(cfg: RunConfig, resume_root: Path | None = None) -> TrainData:
     """Episodes of `task.dataset_dir` -> cache -> split (reused from `resume_root/split.json`) -> datasets."""
     task, train = cfg.task, cfg.train
+    require_recorded(task.dataset_dir, task.name)
     split = None
     if resume_root is not None and (Path(resume_root) / "split.json").exists():
         split = Split.load(Path(resume_root) / "split.json")

@@ -146,8 +146,17 @@ def test_build_datasets_reuses_split(episode_dir):
 
 
 def test_empty_directory(tmp_path):
-    with pytest.raises(EpisodeFormatError, match=r": /: no episode_\*.hdf5 files"):
+    with pytest.raises(EpisodeFormatError, match=r": /: no episode_<N>.hdf5 files \(the rule"):
         build_datasets(tmp_path, CAMS, (12, 16), chunk_size=2)
+
+
+def test_misnamed_episodes_are_named(tmp_path):
+    for name in ("episode_0_sim.hdf5", "episode_1_sim.hdf5"):
+        (tmp_path / name).write_bytes(b"")
+    with pytest.raises(EpisodeFormatError) as err:
+        build_datasets(tmp_path, CAMS, (12, 16), chunk_size=2)
+    assert "episode_<N>.hdf5" in str(err.value)
+    assert "found 2 other .hdf5 file(s): episode_0_sim.hdf5, episode_1_sim.hdf5" in str(err.value)
 
 
 def test_dataset_without_images_skips_only_the_frames(episode_dir):

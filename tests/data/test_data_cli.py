@@ -61,4 +61,4 @@ def test_validate_missing_camera_and_empty_dir(tmp_path, files):
     empty = tmp_path / "empty"
     empty.mkdir()
     res = _run("validate", str(empty))
-    assert res.returncode == 2 and res.stderr.strip() == f"{empty}: /: no episode_*.hdf5 files"
+    assert res.returncode == 2 and res.stderr.strip().startswith(f"{empty}: /: no episode_<N>.hdf5 files")
