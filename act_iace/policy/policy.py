@@ -19,10 +19,12 @@ import torch
 from safetensors.torch import load_file, save_file
 from torch import nn
 
+from act_iace import checksum
 from act_iace.atomic import atomic_write, atomic_write_text
 from act_iace.data.normalize import NormStats
 from act_iace.models import ModelConfig, build_model, gaussian_kl, masked_l1
 from act_iace.policy.temporal_ensemble import TemporalEnsembler
+from act_iace.user_errors import UserError
 
 WEIGHTS_FILE = "policy.safetensors"
 CONFIG_FILE = "policy.json"
@@ -176,6 +178,7 @@ class Policy(nn.Module):
             "model": self.model_cfg.to_dict(),
             "norm_stats": self.norm_stats.to_dict(),
             "execution": dataclasses.asdict(self.execution),
+            "sha256": checksum.record(directory, WEIGHTS_FILE),
         }
         atomic_write_text(directory / CONFIG_FILE, json.dumps(meta, indent=2) + "\n")
         return directory
@@ -196,15 +199,16 @@ class Policy(nn.Module):
         try:
             meta = json.loads(meta_path.read_text())
         except json.JSONDecodeError as e:
-            raise ValueError(f"{meta_path}: not valid JSON ({e})") from None
+            raise UserError(f"{meta_path}: not valid JSON ({e})") from None
         for key in ("model", "norm_stats", "execution"):
             if key not in meta:
-                raise ValueError(f"{meta_path}: {key}: missing")
+                raise UserError(f"{meta_path}: {key}: missing")
         cfg = ModelConfig.from_dict(meta["model"])
         try:
             stats = NormStats.from_dict(meta["norm_stats"])
         except ValueError as e:
-            raise ValueError(f"{meta_path}: norm_stats: {e}") from None
+            raise UserError(f"{meta_path}: norm_stats: {e}") from None
         policy = cls(cfg, stats, execution or ExecutionConfig(**meta["execution"]), load_pretrained=False)
+        checksum.verify(directory, meta.get("sha256"), meta_path)
         policy.model.load_state_dict(load_file(str(weights_path)), strict=True)
         return policy.to(map_location)

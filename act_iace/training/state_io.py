@@ -16,7 +16,10 @@ import numpy as np
 import torch
 from safetensors.torch import load_file, save_file
 
+from act_iace import checksum
+
 _TENSOR = "__tensor__"
+_SHA256 = "__sha256__"  # top-level key of `<name>.json`: the content hash of `<name>.safetensors`
 
 
 def split_tensors(obj: Any, prefix: str, out: dict[str, torch.Tensor]) -> Any:
@@ -60,6 +63,7 @@ def save_state(directory: Path, name: str, state: dict[str, Any]) -> None:
     tensors: dict[str, torch.Tensor] = {}
     meta = split_tensors(state, "s", tensors)
     save_file(tensors, str(Path(directory) / f"{name}.safetensors"))
+    meta = {_SHA256: checksum.record(directory, f"{name}.safetensors"), **meta}
     with open(Path(directory) / f"{name}.json", "w") as f:
         json.dump(meta, f, indent=1)
         f.flush()
@@ -71,8 +75,9 @@ def load_state(directory: Path, name: str) -> dict[str, Any]:
     for suffix in (".json", ".safetensors"):
         if not (directory / f"{name}{suffix}").exists():
             raise FileNotFoundError(f"{directory / (name + suffix)}: checkpoint file missing")
-    tensors = load_file(str(directory / f"{name}.safetensors"))
     meta = json.loads((directory / f"{name}.json").read_text())
+    checksum.verify(directory, meta.pop(_SHA256, None), directory / f"{name}.json")
+    tensors = load_file(str(directory / f"{name}.safetensors"))
     return join_tensors(meta, tensors)
 
 
