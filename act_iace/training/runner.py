@@ -15,6 +15,7 @@ from act_iace.training.distributed import init_distributed, shutdown_distributed
 from act_iace.training.hooks import CheckpointHook
 from act_iace.training.run_config import RunConfig
 from act_iace.training.run_dir import RunDir
+from act_iace.training.run_lock import RunLock
 from act_iace.training.trainer import Trainer
 
 
@@ -31,6 +32,13 @@ def run(cfg: RunConfig, run_dir: str | Path, hooks: Sequence[CheckpointHook] = (
     """
     rd = RunDir(run_dir)
     ctx = init_distributed(cfg.train.device)
+    lock = RunLock(rd.root)
+    if ctx.is_main:  # before anything is written: a refused second process leaves the run untouched
+        try:
+            lock.acquire()
+        except BaseException:
+            shutdown_distributed()
+            raise
     info = {
         "model": cfg.model.name,
         "task": cfg.task.name,
@@ -74,4 +82,5 @@ def run(cfg: RunConfig, run_dir: str | Path, hooks: Sequence[CheckpointHook] = (
             rd.write_run_json("failed", error=message)
         raise
     finally:
+        lock.release()
         shutdown_distributed()

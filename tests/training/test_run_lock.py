@@ -1,0 +1,80 @@
+"""One process per run directory: a live owner refuses a second one; a killed owner's lock does not."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from act_iace.training.run_lock import LOCK_FILE, RunLock, RunLockedError
+
+REPO = Path(__file__).resolve().parents[2]
+HOLD = "import sys, time; from act_iace.training.run_lock import RunLock; RunLock(sys.argv[1]).acquire(); " \
+    "print('locked', flush=True); time.sleep(120)"  # fmt: skip
+
+
+def _holder(run_dir: Path) -> subprocess.Popen:
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    proc = subprocess.Popen(
+        [sys.executable, "-c", HOLD, str(run_dir)], env=env, stdout=subprocess.PIPE, text=True
+    )
+    assert proc.stdout.readline().strip() == "locked"
+    return proc
+
+
+def test_second_owner_refused_until_the_first_releases(tmp_path):
+    with RunLock(tmp_path):
+        with pytest.raises(
+            RunLockedError, match=rf"{tmp_path}: run directory in use by pid {os.getpid()} on "
+        ):
+            RunLock(tmp_path).acquire()
+    with RunLock(tmp_path):  # released: free again
+        pass
+
+
+def test_a_killed_owner_leaves_a_stale_file_that_does_not_block(tmp_path):
+    proc = _holder(tmp_path)
+    try:
+        with pytest.raises(RunLockedError, match=f"pid {proc.pid} on"):
+            RunLock(tmp_path).acquire()
+    finally:
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=30)
+    assert f"pid {proc.pid}" in (tmp_path / LOCK_FILE).read_text()  # the file is still there ...
+    with RunLock(tmp_path):  # ... and blocks nothing
+        pass
+
+
+def test_train_resume_refused_while_the_run_is_owned(tmp_path):
+    from hydra import compose, initialize_config_dir
+    from omegaconf import OmegaConf
+
+    run = tmp_path / "run"
+    run.mkdir()
+    with initialize_config_dir(str(REPO / "conf"), version_base="1.3"):
+        cfg = compose("config", ["train=smoke", f"task.dataset_dir={tmp_path / 'data'}"])
+    saved = OmegaConf.to_yaml(cfg, resolve=True)
+    (run / "config.yaml").write_text(saved)  # as a run saves it
+    proc = _holder(run)
+    try:
+        env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
+        env["PYTHONPATH"] = str(REPO)
+        t0 = time.time()
+        res = subprocess.run(
+            [sys.executable, "train.py", f"resume={run}"], cwd=REPO, env=env, capture_output=True, text=True,
+            timeout=120,
+        )  # fmt: skip
+    finally:
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=30)
+    assert res.returncode == 2, res.stderr[-2000:]
+    assert res.stderr.count("\n") == 1 and f"run directory in use by pid {proc.pid}" in res.stderr
+    assert time.time() - t0 < 120
+    # the refused process wrote none of the run's own files (Hydra's .hydra/ and train.log it does write)
+    assert not (run / "run.json").exists() and not (run / "checkpoints").exists()
+    assert (run / "config.yaml").read_text() == saved
