@@ -117,6 +117,9 @@ def _make_env(cfg: RecordConfig):
 
 
 def _worker(cfg: RecordConfig, indices: list[int], queue) -> None:
+    from sim_envs.workers import die_with_parent
+
+    die_with_parent()  # a killed recorder leaves no worker behind; its rerun records the rest
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     try:
         with _make_env(cfg) as env:

@@ -1,8 +1,11 @@
 import json
+import os
+import subprocess
+import sys
 
 import pytest
 
-from act_iace.atomic import atomic_write, atomic_write_json, atomic_write_text
+from act_iace.atomic import atomic_write, atomic_write_json, atomic_write_text, remove_stale_temporaries
 
 
 def test_text_and_json_are_written_whole(tmp_path):
@@ -30,3 +33,16 @@ def test_the_temporary_keeps_the_suffix(tmp_path):
     seen = []
     atomic_write(tmp_path / "clip.mp4", lambda tmp: (seen.append(tmp.suffix), tmp.write_bytes(b"x")))
     assert seen == [".mp4"] and (tmp_path / "clip.mp4").read_bytes() == b"x"
+
+
+def test_stale_temporaries_of_dead_writers_are_removed(tmp_path):
+    dead = subprocess.run(
+        [sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True
+    )
+    dead_pid = int(dead.stdout)
+    stale = tmp_path / f".run.tmp{dead_pid}.json"
+    mine = tmp_path / f".run.tmp{os.getpid()}.json"  # a live writer's: kept
+    for p in (stale, mine, tmp_path / "run.json"):
+        p.write_text("{}")
+    assert remove_stale_temporaries(tmp_path) == [stale]
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([mine.name, "run.json"])

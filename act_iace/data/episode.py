@@ -22,6 +22,7 @@ import numpy as np
 from act_iace.data import jpeg
 from act_iace.data.errors import EpisodeFormatError
 from act_iace.data.frames import FrameSource
+from act_iace.kill_points import kill_point
 
 QPOS, QVEL, EFFORT, ACTION = "/observations/qpos", "/observations/qvel", "/observations/effort", "/action"
 IMAGES, COMPRESS_LEN = "/observations/images", "/compress_len"
@@ -316,6 +317,7 @@ def write_episode(
                 if value is not None:
                     f.attrs[name] = _attr_to_h5(value)
             f.create_dataset(QPOS, data=qpos)
+            kill_point("episode_write")
             for key, arr in lowdim.items():
                 f.create_dataset(key, data=arr)
             group = f.require_group(IMAGES)

@@ -20,10 +20,11 @@ from typing import Any
 
 import numpy as np
 
-from act_iace.atomic import atomic_write_json
+from act_iace.atomic import atomic_write_json, remove_stale_temporaries
 from act_iace.evaluation.latency import summarize_ms
 from act_iace.evaluation.run_spec import RunSpec, load_run_spec
 from act_iace.evaluation.video import tile_frames, write_mp4
+from act_iace.kill_points import kill_point
 
 MODES = ("ensemble", "chunk")  # the names of act_iace.policy.ExecutionConfig
 CHECKPOINTS = ("best", "last", "top")  # top: the best-scoring of checkpoints/top/ (rank by success)
@@ -170,6 +171,9 @@ def _close(env: Any) -> None:
 
 
 def _worker(spec: RunSpec, settings: EvalSettings, checkpoint_dir: Path, jobs: Any, results: Any) -> None:
+    from sim_envs.workers import die_with_parent
+
+    die_with_parent()  # a killed eval.py leaves no worker blocked on its queue
     try:
         policy, env = _open_episode_runner(spec, settings, checkpoint_dir)
         try:
@@ -206,6 +210,7 @@ def _read_episodes(path: Path, settings: EvalSettings) -> dict[int, dict[str, An
 
 
 def _append(path: Path, rec: dict[str, Any]) -> None:
+    kill_point("eval_episode")
     with open(path, "a") as f:
         f.write(json.dumps(rec) + "\n")
         f.flush()
@@ -218,6 +223,7 @@ def evaluate(run_dir: str | Path, settings: EvalSettings, log: Any = print) -> d
     checkpoint_dir = spec.checkpoint_dir(settings.checkpoint)  # fail now, not in a worker
     out = spec.run_dir / "eval"
     out.mkdir(exist_ok=True)
+    remove_stale_temporaries(out)
     episodes_file = out / "episodes.jsonl"
     if settings.fresh and episodes_file.exists():
         episodes_file.unlink()

@@ -17,6 +17,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from act_iace.kill_points import kill_point
 from act_iace.training.state_io import load_state, save_state
 
 TRAIN_STATE = "train_state"
@@ -41,19 +42,39 @@ def write_checkpoint(
     target.parent.mkdir(parents=True, exist_ok=True)
     tmp = target.with_name(f".{target.name}.tmp{os.getpid()}")
     old = target.with_name(f".{target.name}.old")
-    shutil.rmtree(tmp, ignore_errors=True)
+    for stale in target.parent.glob(f".{target.name}.tmp*"):  # a killed writer's (one owner: run_lock)
+        shutil.rmtree(stale, ignore_errors=True)
     tmp.mkdir()
     save_policy(tmp)
+    kill_point("checkpoint_write")
     if train_state is not None:
         save_state(tmp, TRAIN_STATE, train_state)
     _fsync_dir(tmp)
     if target.exists():
         shutil.rmtree(old, ignore_errors=True)
         os.replace(target, old)
+        kill_point("checkpoint_swap")
     os.replace(tmp, target)
     _fsync_dir(target.parent)
     shutil.rmtree(old, ignore_errors=True)
     return target
+
+
+def recover_interrupted_swaps(directory: Path) -> None:
+    """Undo what a kill left in `directory`: `.X.old` without `X` (killed between the two renames) is
+    renamed back to `X`; `.X.old` beside a complete `X` (killed before its removal) is removed; so is an
+    unfinished `.X.tmp<pid>`. Call with the run directory owned (run_lock), before any checkpoint is read."""
+    directory = Path(directory)
+    if not directory.is_dir():
+        return
+    for old in directory.glob(".*.old"):
+        target = directory / old.name[1 : -len(".old")]
+        if target.is_dir():
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.replace(old, target)
+    for stale in directory.glob(".*.tmp*"):
+        shutil.rmtree(stale, ignore_errors=True)
 
 
 def resolve_checkpoint(target: Path) -> Path:

@@ -10,7 +10,8 @@ from typing import Any
 
 from omegaconf import OmegaConf
 
-from act_iace.atomic import atomic_write_text
+from act_iace.atomic import atomic_write_text, remove_stale_temporaries
+from act_iace.training.checkpoint import recover_interrupted_swaps
 from act_iace.training.distributed import init_distributed, shutdown_distributed
 from act_iace.training.hooks import CheckpointHook
 from act_iace.training.run_config import RunConfig
@@ -53,6 +54,8 @@ def run(cfg: RunConfig, run_dir: str | Path, hooks: Sequence[CheckpointHook] = (
     try:
         if ctx.is_main:
             rd.root.mkdir(parents=True, exist_ok=True)
+            remove_stale_temporaries(rd.root)
+            recover_interrupted_swaps(rd.checkpoints)
             if not cfg.resume:
                 saved = {**cfg.resolved, "resume": None}
                 atomic_write_text(rd.root / "config.yaml", OmegaConf.to_yaml(OmegaConf.create(saved)))
