@@ -21,6 +21,7 @@ import os
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from queue import Empty
 
 import h5py
 import numpy as np
@@ -162,7 +163,16 @@ def record_episodes(cfg: RecordConfig, progress: bool = True) -> dict:
             p.start()
         alive, errors = n, []
         while alive:
-            kind, payload = queue.get()
+            try:
+                kind, payload = queue.get(timeout=1.0)
+            except Empty:  # a worker killed outright (OOM, kill -9) never reports: look for it
+                dead = [p for p in procs if p.exitcode not in (None, 0)]
+                if dead:
+                    raise RuntimeError(
+                        f"record {cfg.task}: worker pid {dead[0].pid} died (exit code {dead[0].exitcode}); "
+                        "rerun the same command to record the missing episodes"
+                    ) from None
+                continue
             if kind == "done":
                 results.append(payload)
                 bar.update(1)

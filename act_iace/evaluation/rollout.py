@@ -223,7 +223,8 @@ def evaluate(run_dir: str | Path, settings: EvalSettings, log: Any = print) -> d
     checkpoint_dir = spec.checkpoint_dir(settings.checkpoint)  # fail now, not in a worker
     out = spec.run_dir / "eval"
     out.mkdir(exist_ok=True)
-    remove_stale_temporaries(out)
+    remove_stale_temporaries(out)  # left by a killed evaluation
+    remove_stale_temporaries(out / "videos")
     episodes_file = out / "episodes.jsonl"
     if settings.fresh and episodes_file.exists():
         episodes_file.unlink()
