@@ -252,6 +252,7 @@ def evaluate(run_dir: str | Path, settings: EvalSettings, log: Any = print) -> d
         finally:
             _close(env)
     elif jobs:
+        load_policy(checkpoint_dir, settings)  # a bad checkpoint fails here, in one line, not in workers
         _run_parallel(spec, settings, checkpoint_dir, jobs, record)
     wall = time.perf_counter() - t0
     results = summarize(spec, settings, seeds, done, train_seeds)
