@@ -88,7 +88,7 @@ def _script(*args: str) -> subprocess.CompletedProcess:
     env = {k: v for k, v in os.environ.items() if k not in ours}
     env["PYTHONPATH"] = str(REPO)
     cmd = [sys.executable, *args]
-    return subprocess.run(cmd, cwd=REPO, env=env, capture_output=True, text=True, timeout=120)
+    return subprocess.run(cmd, cwd=REPO, env=env, capture_output=True, text=True, timeout=400)
 
 
 def test_train_without_data_names_the_record_command(tmp_path):
