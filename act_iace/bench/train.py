@@ -36,15 +36,16 @@ from torch.utils.data import DataLoader, Dataset
 from torch.utils.flop_counter import FlopCounterMode
 
 from act_iace.config import TaskConfig, TrainConfig
+from act_iace.data.aloha import CAMERAS as ALOHA_CAMERAS
 from act_iace.data.episode import write_episode
-from act_iace.models import ModelConfig, build_model, gaussian_kl
+from act_iace.models import MODELS, ModelConfig, build_model, gaussian_kl
 from act_iace.training.distributed import DistContext
 from act_iace.training.optim import OptimConfig
-from act_iace.training.run_config import RunConfig, needs_wrist_cameras
+from act_iace.training.run_config import RunConfig
 from act_iace.training.run_dir import RunDir
 from act_iace.training.trainer import Trainer
 
-ALL_CAMERAS = ("cam_high", "cam_low", "cam_left_wrist", "cam_right_wrist")
+ALL_CAMERAS = list(ALOHA_CAMERAS)
 MODEL_KW = dict(hidden_dim=256, dim_feedforward=1024, nheads=8, enc_layers=4, chunk_size=100)
 
 
@@ -185,7 +186,7 @@ class OurLoop:
     def __init__(
         self, model: str, cache: bool, data_dir: Path, run_dir: Path, args: argparse.Namespace
     ) -> None:
-        cameras = ["cam_left_wrist", "cam_right_wrist"] if needs_wrist_cameras(model) else ["cam_high"]
+        cameras = ["cam_left_wrist", "cam_right_wrist"] if MODELS[model].needs_wrist_cameras else ["cam_high"]
         torch.manual_seed(0)
         cfg = RunConfig(
             model=ModelConfig(

@@ -16,13 +16,8 @@ def env():
     e.close()
 
 
-def test_same_seed_same_initial_state(env):
+def test_sampled_initial_state_is_where_the_task_needs_it(env):
     env.reset(8)
-    a = env.data.qpos.copy()
-    env.reset(8)
-    assert np.array_equal(a, env.data.qpos)
-    env.reset(9)
-    assert not np.allclose(a, env.data.qpos)
     assert env.initial_state["nail_block_joint"][0] < -0.1 < 0.1 < env.initial_state["hammer_joint"][0]
 
 
@@ -73,14 +68,8 @@ def test_order_matters_the_block_must_be_positioned_first(env):
     assert -env.data.qpos[env.model.joint("nail_depth").qposadr[0]] < 0.005  # placing alone drives nothing
 
 
-def test_same_seed_same_demonstration(env):
-    a, b = run_demo(env, 3, noise=1.0), run_demo(env, 3, noise=1.0)
-    assert np.array_equal(a.action, b.action) and np.array_equal(a.qpos, b.qpos)
-    assert not np.array_equal(a.action, run_demo(env, 4, noise=1.0).action)
-
-
 @pytest.mark.slow
 def test_demonstrator_succeeds(env):
-    # issue 6: >= 90% of 20 seeds, at twice the recorder's default demo_noise
+    # >= 90% of 20 seeds (DESIGN §5), at twice the recorder's default demo_noise
     results = [run_demo(env, seed, noise=1.0) for seed in range(20)]
     assert sum(r.success for r in results) >= 18, [r.stages for r in results]

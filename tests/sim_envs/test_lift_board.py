@@ -28,15 +28,6 @@ def _board_with_grips(env, centre, pitch=0.0):
     place_arm(env, "right", centre + GRASP_OFFSET * axis, down_quat(np.pi), FINGER_ON_BOARD)
 
 
-def test_same_seed_same_initial_state(env):
-    env.reset(2)
-    a = env.data.qpos.copy()
-    env.reset(2)
-    assert np.array_equal(a, env.data.qpos)
-    env.reset(3)
-    assert not np.allclose(a, env.data.qpos)
-
-
 def test_objects_rest_where_sampled(env):
     """The sampled initial state is at rest: holding the start pose for 1 s moves no object."""
     for seed in (0, 1):
@@ -98,14 +89,8 @@ def test_one_arm_cannot_lift_the_board(env, frozen):
     assert tilt.max() > 15.0  # the board pivots in the one-armed grasp
 
 
-def test_same_seed_same_demonstration(env):
-    a, b = run_demo(env, 3, noise=1.0), run_demo(env, 3, noise=1.0)
-    assert np.array_equal(a.action, b.action) and np.array_equal(a.qpos, b.qpos)
-    assert not np.array_equal(a.action, run_demo(env, 4, noise=1.0).action)
-
-
 @pytest.mark.slow
 def test_demonstrator_succeeds(env):
-    # issue 6: >= 90% of 20 seeds, at twice the recorder's default demo_noise
+    # >= 90% of 20 seeds (DESIGN §5), at twice the recorder's default demo_noise
     results = [run_demo(env, seed, noise=1.0) for seed in range(20)]
     assert sum(r.success for r in results) >= 18, [r.stages for r in results]

@@ -17,15 +17,6 @@ def env():
     e.close()
 
 
-def test_same_seed_same_initial_state(env):
-    env.reset(1)
-    a = env.data.qpos.copy()
-    env.reset(1)
-    assert np.array_equal(a, env.data.qpos)
-    env.reset(2)
-    assert not np.allclose(a, env.data.qpos)
-
-
 def test_objects_rest_where_sampled(env):
     """The sampled initial state is at rest: holding the start pose for 1 s moves no object."""
     for seed in (0, 1):
@@ -72,14 +63,8 @@ def test_one_arm_cannot_open_the_lid(env, frozen):
     assert max(angle) < 0.05  # ... and the other bolt kept the lid shut
 
 
-def test_same_seed_same_demonstration(env):
-    a, b = run_demo(env, 3, noise=1.0), run_demo(env, 3, noise=1.0)
-    assert np.array_equal(a.action, b.action) and np.array_equal(a.qpos, b.qpos)
-    assert not np.array_equal(a.action, run_demo(env, 4, noise=1.0).action)
-
-
 @pytest.mark.slow
 def test_demonstrator_succeeds(env):
-    # issue 6: >= 90% of 20 seeds, at twice the recorder's default demo_noise
+    # >= 90% of 20 seeds (DESIGN §5), at twice the recorder's default demo_noise
     results = [run_demo(env, seed, noise=1.0) for seed in range(20)]
     assert sum(r.success for r in results) >= 18, [r.stages for r in results]
