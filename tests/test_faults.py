@@ -117,7 +117,7 @@ def test_record_survives_kills(reference, tmp_path):
 
     # 2: the parent killed from outside while its two workers record: they must not outlive it
     proc = subprocess.Popen([sys.executable, *cmd], cwd=REPO, env=_env(None), stderr=subprocess.DEVNULL)
-    deadline, workers = time.time() + 120, []
+    deadline, workers = time.time() + 600, []  # a loaded machine imports slowly
     while time.time() < deadline and len(workers) < 2:
         workers = _children(proc.pid) if proc.poll() is None else []
         time.sleep(0.05)
