@@ -14,6 +14,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from act_iace.config import register_resolvers
 from act_iace.evaluation.rollout import EvalSettings, evaluate
+from act_iace.user_errors import UserError, config_values, run_main
 
 register_resolvers()
 
@@ -24,12 +25,14 @@ def main(cfg: DictConfig) -> None:
     profile = values.pop("eval")
     unknown = sorted(set(profile) - set(EvalSettings.__dataclass_fields__))
     if unknown:
-        raise SystemExit(f"eval.py: conf/eval profile: unknown keys {unknown}")
+        raise UserError(f"conf/eval profile: unknown keys {unknown}")
     run_dir = values.pop("run_dir")
-    results = evaluate(run_dir, EvalSettings(**values))
+    with config_values():
+        settings = EvalSettings(**values)
+    results = evaluate(run_dir, settings)
     keys = ("model", "task", "episodes", "stage_successes", "successes", "latency_ms")
     print(json.dumps({k: results[k] for k in keys}))
 
 
 if __name__ == "__main__":
-    main()
+    run_main(main, "eval.py")

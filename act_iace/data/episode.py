@@ -23,6 +23,7 @@ from act_iace.data import jpeg
 from act_iace.data.aloha import STATE_DIM
 from act_iace.data.errors import EpisodeFormatError
 from act_iace.data.frames import FrameSource
+from act_iace.kill_points import kill_point
 
 QPOS, QVEL, EFFORT, ACTION = "/observations/qpos", "/observations/qvel", "/observations/effort", "/action"
 IMAGES, COMPRESS_LEN = "/observations/images", "/compress_len"
@@ -246,6 +247,16 @@ def list_episodes(directory: str | Path) -> list[Path]:
     return [p for _, p in sorted(found)]
 
 
+def no_episodes_error(directory: str | Path) -> EpisodeFormatError:
+    """The error for a directory without ``episode_<N>.hdf5`` files, naming the HDF5 files it does hold."""
+    others = sorted(p.name for p in Path(directory).glob("*.hdf5"))
+    problem = "no episode_<N>.hdf5 files (the rule: episode_ then a number, e.g. episode_0.hdf5)"
+    if others:
+        shown = ", ".join(others[:3]) + (f" and {len(others) - 3} more" if len(others) > 3 else "")
+        problem += f"; found {len(others)} other .hdf5 file(s): {shown}; rename them to match"
+    return EpisodeFormatError(directory, "/", problem)
+
+
 def _check_array(path: Path, key: str, arr: np.ndarray, length: int, ndim: int) -> None:
     if arr.ndim != ndim:
         raise EpisodeFormatError(path, key, f"expected {ndim}-D array, got shape {arr.shape}")
@@ -313,6 +324,7 @@ def write_episode(
                 if value is not None:
                     f.attrs[name] = _attr_to_h5(value)
             f.create_dataset(QPOS, data=qpos)
+            kill_point("episode_write")
             for key, arr in lowdim.items():
                 f.create_dataset(key, data=arr)
             group = f.require_group(IMAGES)

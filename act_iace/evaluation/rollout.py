@@ -23,12 +23,13 @@ from typing import Any
 
 import numpy as np
 
-from act_iace.atomic import atomic_write_json
+from act_iace.atomic import atomic_write_json, remove_stale_temporaries
 from act_iace.data.aloha import EVAL_SEED_START
 from act_iace.data.observation import ObservationSpec
 from act_iace.evaluation.checkpoints import EvalTarget, checkpoint_dir, load_target
 from act_iace.evaluation.latency import summarize_ms
 from act_iace.evaluation.video import tile_frames, write_mp4
+from act_iace.kill_points import kill_point
 
 MODES = ("ensemble", "chunk")  # the names of act_iace.policy.ExecutionConfig
 
@@ -180,6 +181,9 @@ def _close(env: Any) -> None:
 
 
 def _worker(target: EvalTarget, settings: EvalSettings, jobs: Any, results: Any) -> None:
+    from sim_envs.workers import die_with_parent
+
+    die_with_parent()  # a killed eval.py leaves no worker blocked on its queue
     try:
         policy, env = _open_episode_runner(target, settings)
         try:
@@ -216,6 +220,7 @@ def _read_episodes(path: Path, settings: EvalSettings) -> dict[int, dict[str, An
 
 
 def _append(path: Path, rec: dict[str, Any]) -> None:
+    kill_point("eval_episode")
     with open(path, "a") as f:
         f.write(json.dumps(rec) + "\n")
         f.flush()
@@ -229,6 +234,8 @@ def evaluate(run_dir: str | Path | None, settings: EvalSettings, log: Any = prin
     spec = target.observation
     out = (target.checkpoint_dir if run_dir is None else Path(run_dir)) / "eval"
     out.mkdir(exist_ok=True)
+    remove_stale_temporaries(out)  # left by a killed evaluation
+    remove_stale_temporaries(out / "videos")
     episodes_file = out / "episodes.jsonl"
     if settings.fresh and episodes_file.exists():
         episodes_file.unlink()
@@ -255,6 +262,7 @@ def evaluate(run_dir: str | Path | None, settings: EvalSettings, log: Any = prin
         finally:
             _close(env)
     elif jobs:
+        load_policy(target.checkpoint_dir, settings)  # a bad checkpoint fails here, in one line
         _run_parallel(target, settings, jobs, record)
     wall = time.perf_counter() - t0
     results = summarize(target, settings, seeds, done)

@@ -21,11 +21,13 @@ import torch
 from safetensors.torch import load_file, save_file
 from torch import nn
 
+from act_iace import checksum
 from act_iace.atomic import atomic_write, atomic_write_text
 from act_iace.data.normalize import NormStats
 from act_iace.data.observation import ObservationSpec
 from act_iace.models import ModelConfig, build_model, gaussian_kl, masked_l1
 from act_iace.policy.temporal_ensemble import TemporalEnsembler
+from act_iace.user_errors import UserError
 
 WEIGHTS_FILE = "policy.safetensors"
 CONFIG_FILE = "policy.json"
@@ -188,6 +190,7 @@ class Policy(nn.Module):
             "execution": dataclasses.asdict(self.execution),
             "observation": None if self.observation is None else self.observation.to_dict(),
             "trained_on": self.trained_on,
+            "sha256": checksum.record(directory, WEIGHTS_FILE),
         }
         atomic_write_text(directory / CONFIG_FILE, json.dumps(meta, indent=2) + "\n")
         return directory
@@ -207,10 +210,11 @@ class Policy(nn.Module):
         try:
             stats = NormStats.from_dict(meta["norm_stats"])
         except ValueError as e:
-            raise ValueError(f"{meta_path}: norm_stats: {e}") from None
+            raise UserError(f"{meta_path}: norm_stats: {e}") from None
         obs = _observation(meta, meta_path)
         ex = execution or ExecutionConfig(**meta["execution"])
         policy = cls(cfg, stats, ex, False, obs, meta.get("trained_on"))
+        checksum.verify(directory, meta.get("sha256"), meta_path)
         policy.model.load_state_dict(load_file(str(weights_path)), strict=True)
         return policy.to(map_location)
 
@@ -224,10 +228,10 @@ def _read_meta(directory: str | os.PathLike) -> dict[str, Any]:
     try:
         meta = json.loads(meta_path.read_text())
     except json.JSONDecodeError as e:
-        raise ValueError(f"{meta_path}: not valid JSON ({e})") from None
+        raise UserError(f"{meta_path}: not valid JSON ({e})") from None
     for key in ("model", "norm_stats", "execution"):
         if key not in meta:
-            raise ValueError(f"{meta_path}: {key}: missing")
+            raise UserError(f"{meta_path}: {key}: missing")
     return meta
 
 
@@ -236,7 +240,7 @@ def _observation(meta: dict[str, Any], meta_path: Path) -> ObservationSpec | Non
         obs = meta.get("observation")
         return None if obs is None else ObservationSpec.from_dict(obs)
     except (TypeError, ValueError) as e:
-        raise ValueError(f"{meta_path}: observation: {e}") from None
+        raise UserError(f"{meta_path}: observation: {e}") from None
 
 
 def describe(directory: str | os.PathLike) -> tuple[str, ObservationSpec | None, dict[str, Any]]:

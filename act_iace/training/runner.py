@@ -10,11 +10,13 @@ from typing import Any
 
 from omegaconf import OmegaConf
 
-from act_iace.atomic import atomic_write_text
+from act_iace.atomic import atomic_write_text, remove_stale_temporaries
+from act_iace.training.checkpoint import recover_interrupted_swaps
 from act_iace.training.distributed import init_distributed, shutdown_distributed
 from act_iace.training.hooks import CheckpointHook
 from act_iace.training.run_config import RunConfig
 from act_iace.training.run_dir import RunDir
+from act_iace.training.run_lock import RunLock
 from act_iace.training.trainer import Trainer
 
 
@@ -31,6 +33,13 @@ def run(cfg: RunConfig, run_dir: str | Path, hooks: Sequence[CheckpointHook] = (
     """
     rd = RunDir(run_dir)
     ctx = init_distributed(cfg.train.device)
+    lock = RunLock(rd.root)
+    if ctx.is_main:  # before anything is written: a refused second process leaves the run untouched
+        try:
+            lock.acquire()
+        except BaseException:
+            shutdown_distributed()
+            raise
     info = {
         "model": cfg.model.name,
         "task": cfg.task.name,
@@ -43,6 +52,8 @@ def run(cfg: RunConfig, run_dir: str | Path, hooks: Sequence[CheckpointHook] = (
     try:
         if ctx.is_main:
             rd.root.mkdir(parents=True, exist_ok=True)
+            remove_stale_temporaries(rd.root)
+            recover_interrupted_swaps(rd.checkpoints)
             if not cfg.resume:
                 saved = {**cfg.resolved, "resume": None}
                 atomic_write_text(rd.root / "config.yaml", OmegaConf.to_yaml(OmegaConf.create(saved)))
@@ -77,4 +88,5 @@ def run(cfg: RunConfig, run_dir: str | Path, hooks: Sequence[CheckpointHook] = (
             rd.write_run_json("failed", error=message)
         raise
     finally:
+        lock.release()
         shutdown_distributed()
