@@ -11,8 +11,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 RESULT_KEYS = ("model", "task", "seed", "episodes", "stages", "stage_successes", "successes")
 
 
@@ -36,7 +34,6 @@ class EvalResult:
 class RunRecord:
     path: Path
     run: dict[str, Any] | None = None  # run.json
-    config: dict[str, Any] | None = None  # config.yaml
     result: EvalResult | None = None  # eval/eval_results.json
     problems: list[str] = field(default_factory=list)
 
@@ -97,11 +94,7 @@ def load_run(path: str | Path) -> RunRecord:
     """Load one run directory; every defect lands in ``problems`` instead of raising."""
     path = Path(path)
     rec = RunRecord(path=path)
-    run_file, cfg_file, res_file = (
-        path / "run.json",
-        path / "config.yaml",
-        path / "eval" / "eval_results.json",
-    )
+    run_file, res_file = path / "run.json", path / "eval" / "eval_results.json"
     if run_file.is_file():
         data = _read_json(run_file, rec)
         if data is not None and not isinstance(data, dict):
@@ -110,14 +103,6 @@ def load_run(path: str | Path) -> RunRecord:
             rec.run = data
     else:
         rec.problems.append(f"{run_file}: missing")
-    if cfg_file.is_file():
-        try:
-            cfg = yaml.safe_load(cfg_file.read_text())
-            rec.config = cfg if isinstance(cfg, dict) else None
-            if rec.config is None:
-                rec.problems.append(f"{cfg_file}: top level: expected a mapping")
-        except (OSError, yaml.YAMLError) as e:
-            rec.problems.append(f"{cfg_file}: unreadable YAML ({str(e).splitlines()[0]})")
     if res_file.is_file():
         data = _read_json(res_file, rec)
         if data is not None:
