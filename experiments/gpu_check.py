@@ -322,7 +322,10 @@ def main(argv: list[str] | None = None) -> int:
     import torch
 
     if not args.dry and not torch.cuda.is_available():
-        print("gpu_check: no CUDA device (torch.cuda.is_available() is False); --dry runs the CPU check")
+        print(
+            "gpu_check: no CUDA device (torch.cuda.is_available() is False); --dry runs the CPU check",
+            file=sys.stderr,
+        )
         return 2
     work = (args.work or REPO / "outputs" / "gpu_check" / time.strftime("%Y-%m-%d_%H-%M-%S")).resolve()
     plan = make_plan(args.dry, work, args.budget_s)
@@ -338,4 +341,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from act_iace.user_errors import run_main
+
+    sys.exit(run_main(main, "experiments/gpu_check.py"))

@@ -30,6 +30,7 @@ from pathlib import Path
 from act_iace.atomic import atomic_write_json
 from act_iace.evaluation.rollout import EvalSettings, success_rate
 from act_iace.evaluation.stats import wilson_interval
+from act_iace.user_errors import UserError, run_main
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 SNAPSHOT_FILE = "train_time.json"
@@ -41,7 +42,7 @@ def parse_modes(text: str) -> list[tuple[str, int | None]]:
     for item in filter(None, (s.strip() for s in text.split(","))):
         name, _, steps = item.partition(":")
         if name not in ("chunk", "ensemble"):
-            raise SystemExit(f"learn.py: --final-modes: unknown mode {name!r} (chunk[:N], ensemble)")
+            raise UserError(f"--final-modes: unknown mode {name!r} (chunk[:N], ensemble)")
         modes.append((name, int(steps) if steps else None))
     return modes
 
@@ -148,7 +149,7 @@ def main(argv: list[str] | None = None) -> int:
     have = {r["steps"] for r in done["rows"]}
     snaps = snapshots(args.out)
     if not snaps:
-        raise SystemExit(f"experiments/learn.py: {args.out}/checkpoints: no step_* snapshots were kept")
+        raise UserError(f"{args.out}/checkpoints: no step_* snapshots were kept")
     settings = dict(mode=args.mode, chunk_steps=args.chunk_steps if args.mode == "chunk" else None)
     for step, wall, path in snaps[:-1]:
         if step in have:
@@ -197,4 +198,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    sys.exit(run_main(main, "experiments/learn.py"))
