@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 from pathlib import Path
 
 import pytest
@@ -38,22 +37,13 @@ def test_config_from_dict_rejects_unknown_keys() -> None:
 
 
 @pytest.mark.parametrize("name", list(MODELS))
-def test_model_yaml_matches_config_fields(name: str) -> None:
+def test_model_yaml_is_its_name_and_builds_with_the_defaults(name: str) -> None:
+    """The YAML holds only what differs from ModelConfig (its schema); from_sections takes the task's part."""
     data = yaml.safe_load((CONF / f"{name}.yaml").read_text())
-    fields = {f.name for f in dataclasses.fields(ModelConfig)} - {"state_dim", "camera_names"}
-    assert set(data) == fields | {"optim"}
-    assert data["name"] == name
-    assert data["optim"] == {"lr": 1e-5, "lr_backbone": 1e-5, "weight_decay": 1e-4}
+    assert data == {"name": name}
     task = {"name": "t", "state_dim": 14, "cameras": ["cam_high", "cam_left_wrist", "cam_right_wrist"]}
     cfg = ModelConfig.from_sections(data, task)
-    assert cfg.camera_names == task["cameras"] and cfg.name == name
-    assert (cfg.hidden_dim, cfg.dim_feedforward, cfg.nheads, cfg.chunk_size, cfg.kl_weight) == (
-        512,
-        3200,
-        8,
-        100,
-        10,
-    )
+    assert cfg.camera_names == task["cameras"] and cfg == ModelConfig(name=name, camera_names=task["cameras"])
 
 
 def test_masked_l1_ignores_padded_steps() -> None:
