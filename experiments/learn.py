@@ -9,10 +9,12 @@
    training wall time it took (`train_time.json`); caching the dataset is not part of it.
 2. Every snapshot is rolled out on `--episodes` evaluation seeds (from 100000, disjoint from the demos),
    the last one on `--final-episodes` with `eval.py` in each of `--final-modes` (results kept as
-   `eval/eval_results_<mode>.json`). Rows are stored in `<out>/learn.json` as they finish, so a rerun
-   continues where it stopped.
+   `eval/eval_results_<mode>.json`; `eval/eval_results.json` is the first mode's). Rows are stored in
+   `<out>/learn.json` as they finish, so a rerun continues where it stopped.
 3. Prints `{"model", "task", "rows": [{wall_s, steps, success, ci_low, ci_high, episodes}], "final": ...}`
    and saves `<out>/learn.png` (success against training minutes, with the 95% Wilson intervals).
+   `--results DIR` also copies the small outputs (configs, curves, results; never weights) to DIR, for
+   committing (`python -m act_iace.evaluation.table results/cpu` reads them).
 
 Evaluation runs after training, never beside it, so it does not slow the timed training.
 """
@@ -34,6 +36,21 @@ from act_iace.user_errors import UserError, run_main
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 SNAPSHOT_FILE = "train_time.json"
+# the small outputs a results directory keeps (DESIGN: results are data in the repository; never weights)
+RESULT_FILES = ("run.json", "config.yaml", "split.json", "norm_stats.json", "metrics.jsonl", "learn.json",
+                "learn.png", "eval/eval_results.json", "eval/eval_results_*.json")  # fmt: skip
+
+
+def export_results(run: Path, dest: Path) -> list[Path]:
+    """Copy the run's small outputs (RESULT_FILES) to `dest`, keeping their relative paths."""
+    copied = []
+    for pattern in RESULT_FILES:
+        for src in sorted(run.glob(pattern)):
+            target = dest / src.relative_to(run)
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(src, target)
+            copied.append(target)
+    return copied
 
 
 def parse_modes(text: str) -> list[tuple[str, int | None]]:
@@ -139,6 +156,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--final-modes", default="chunk:25,ensemble")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", type=Path, required=True)
+    ap.add_argument("--results", type=Path, help="also copy the small outputs here (e.g. results/cpu/<cell>)")
     args = ap.parse_args(argv)
     args.out = args.out.resolve()
     modes = parse_modes(args.final_modes)
@@ -193,6 +211,10 @@ def main(argv: list[str] | None = None) -> int:
     done.update({k: v for k, v in result.items() if k != "rows"})
     atomic_write_json(store, done, indent=1)
     plot(rows, args.out / "learn.png", f"{args.model} / {args.task} ({curve_tag} execution)")
+    if args.results is not None:
+        primary = args.out / "eval" / f"eval_results_{mode_tag(*modes[0])}.json"
+        shutil.copyfile(primary, args.out / "eval" / "eval_results.json")  # the table reads the first mode
+        export_results(args.out, args.results)
     print(json.dumps(result))
     return 0
 

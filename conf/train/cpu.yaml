@@ -2,8 +2,9 @@
 # The CPU recipe (docs/training.md, "what matters at CPU scale"): learns transfer_cube on 2 cores without
 # pretrained weights. Small images, three cameras (both wrist cameras, which the IACE models need, plus
 # the top camera), a smaller transformer, and a ResNet18 trained end to end from random init with
-# GroupNorm, cut after layer3 (a 96x128 frame is 6x8 tokens), random-shift augmentation, bf16 autocast
-# on CPUs with bf16 units (fp32 elsewhere), and a step budget rather than epochs.
+# GroupNorm, cut after layer3 (a 96x128 frame is 6x8 tokens), bf16 autocast on CPUs with bf16 units
+# (fp32 elsewhere), and a step budget rather than epochs: 3400 steps are ~30 min at the 0.53 s/step
+# measured on a quiet 2-core AMX machine.
 model:
   hidden_dim: 256
   dim_feedforward: 1024
@@ -27,7 +28,7 @@ train:
   profile: cpu
   batch_size: 16
   epochs: null
-  max_steps: 4000
+  max_steps: 3400
   val_fraction: 0.1
   val_every_steps: 500
   val_max_batches: 20
@@ -41,7 +42,7 @@ train:
   amp: true                       # bf16 where the CPU has bf16 units (run.json "precision" says which ran)
   compile: false
   feature_cache: false
-  augment_shift: 4
+  augment_shift: 0                # random shift hurt here: 8% with 4 px against 29% without (docs/results.md)
   # rank by success (0 = off): roll every success_every-th checkpoints/last out in sim for
   # success_episodes episodes (seeds from 200000, disjoint from eval's) and keep the success_top_k best
   # under checkpoints/top/ (`python eval.py run_dir=... checkpoint=top`)

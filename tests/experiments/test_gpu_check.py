@@ -47,7 +47,7 @@ def test_training_steps_follow_the_measured_step_time() -> None:
 def test_without_cuda_it_says_so_in_one_line_and_exits_nonzero(tmp_path: Path) -> None:
     r = subprocess.run([sys.executable, str(SCRIPT), "--work", str(tmp_path)], capture_output=True, text=True)
     assert r.returncode == 2
-    assert r.stdout.strip().splitlines() == [r.stdout.strip()] and "no CUDA device" in r.stdout
+    assert r.stderr.strip().splitlines() == [r.stderr.strip()] and "no CUDA device" in r.stderr
     assert not any(tmp_path.iterdir())  # nothing run, nothing written
 
 

@@ -91,7 +91,7 @@ def test_profiles_hold_their_recipes():
         False,
     )
     assert cpu.optim.lr == cpu.optim.lr_backbone == 1e-4  # a random-init backbone learns at the full rate
-    assert cpu.train.amp and cpu.train.augment_shift > 0 and not cpu.train.feature_cache
+    assert cpu.train.amp and cpu.train.augment_shift == 0 and not cpu.train.feature_cache
     assert max(cpu.task.image_size) <= 160 and cpu.train.epochs is None and cpu.train.max_steps > 0
     # a command-line override still beats the profile
     assert _typed(["train=cpu", "model.hidden_dim=128"]).model.hidden_dim == 128
@@ -99,7 +99,9 @@ def test_profiles_hold_their_recipes():
 
 def test_augmentation_needs_images_not_cached_features():
     with pytest.raises(ValueError, match="train.augment_shift: needs images"):
-        _typed(["train=cpu", "model.freeze_backbone=true", "train.feature_cache=true"])
+        _typed(
+            ["train=cpu", "model.freeze_backbone=true", "train.feature_cache=true", "train.augment_shift=4"]
+        )
 
 
 @pytest.mark.parametrize("group,bad", [("model", "transformerx"), ("task", "fold_socks"), ("train", "gpu9")])

@@ -26,12 +26,9 @@ def test_deterministic_selects_deterministic_cudnn_kernels(
         optim=OptimConfig(),
         task=TaskConfig(
             name="tiny",
-            kind="anchor",
-            stages=("done",),
             dataset_dir=str(tiny_dataset),
             cameras=("cam_high",),
             image_size=(24, 32),
-            episode_len=20,
         ),  # fmt: skip
         train=TrainConfig(
             max_steps=1, val_fraction=0.0, progress=False, device="cpu", deterministic=deterministic

@@ -47,12 +47,9 @@ def _cfg(data: Path, dropout: float = 0.0, **train) -> RunConfig:
         optim=OptimConfig(lr=1e-3, lr_backbone=1e-4),
         task=TaskConfig(
             name="tiny",
-            kind="anchor",
-            stages=("done",),
             dataset_dir=str(data),
             cameras=CAMS,
             image_size=(24, 32),
-            episode_len=20,
         ),  # fmt: skip
         train=TrainConfig(
             **{
