@@ -3,7 +3,7 @@
 # pretrained weights. Small images, three cameras (both wrist cameras, which the IACE models need, plus
 # the top camera), a smaller transformer, and a ResNet18 trained end to end from random init with
 # GroupNorm, cut after layer3 (a 96x128 frame is 6x8 tokens), bf16 autocast on CPUs with bf16 units
-# (fp32 elsewhere), and a step budget rather than epochs: 3400 steps are ~30 min at the 0.53 s/step
+# (fp32 elsewhere), and a step budget rather than epochs: 3400 steps are 31 min at the 0.55 s/step
 # measured on a quiet 2-core AMX machine.
 model:
   hidden_dim: 256
