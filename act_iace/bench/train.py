@@ -195,12 +195,9 @@ class OurLoop:
             optim=OptimConfig(lr=args.lr, lr_backbone=args.lr),
             task=TaskConfig(
                 name="bench",
-                kind="anchor",
-                stages=("done",),
                 dataset_dir=str(data_dir),
                 cameras=tuple(cameras),
                 image_size=(120, 160),
-                episode_len=args.length,
                 stride=args.stride,
             ),
             train=TrainConfig(

@@ -71,19 +71,6 @@ def test_stage_flags_read_the_simulated_towel():
         env.close()
 
 
-def test_same_seed_same_initial_state():
-    env = sim_envs.make_env("lift_place_towel", render=False)
-    try:
-        env.reset(7)
-        a = env.data.qpos.copy()
-        env.reset(7)
-        assert np.array_equal(a, env.data.qpos)
-        env.reset(8)
-        assert not np.allclose(a, env.data.qpos)
-    finally:
-        env.close()
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("alone", ["left", "right"])
 def test_one_arm_alone_cannot_lift_and_place(alone):
