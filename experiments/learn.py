@@ -32,10 +32,10 @@ from pathlib import Path
 from act_iace.atomic import atomic_write_json
 from act_iace.evaluation.rollout import EvalSettings, success_rate
 from act_iace.evaluation.stats import wilson_interval
+from act_iace.training.trainer import SNAPSHOT_FILE
 from act_iace.user_errors import UserError, run_main
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
-SNAPSHOT_FILE = "train_time.json"
 # the small outputs a results directory keeps (DESIGN: results are data in the repository; never weights)
 RESULT_FILES = ("run.json", "config.yaml", "split.json", "norm_stats.json", "metrics.jsonl", "learn.json",
                 "learn.png", "eval/eval_results.json", "eval/eval_results_*.json")  # fmt: skip
