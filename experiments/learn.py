@@ -2,7 +2,7 @@
 
     python experiments/learn.py --model act --task transfer_cube --steps 4000 --keep-every 1000 \
         --out outputs/learn/act_transfer_cube_s0 [--episodes 20] [--final-episodes 100] \
-        [--mode chunk --chunk-steps 25] [--final-modes chunk:25,ensemble] [-- train.py overrides ...]
+        [--mode chunk --chunk-steps 25] [--final-modes chunk:25,ensemble@50] [-- train.py overrides ...]
 
 1. `train.py` with `train.max_steps=<steps> train.keep_every_steps=<keep-every>` into `--out` (resumed
    when an earlier, interrupted call left it unfinished). Every kept `checkpoints/step_<N>/` records the
@@ -53,14 +53,21 @@ def export_results(run: Path, dest: Path) -> list[Path]:
     return copied
 
 
-def parse_modes(text: str) -> list[tuple[str, int | None]]:
-    """ "chunk:25,ensemble" -> [("chunk", 25), ("ensemble", None)]."""
+def parse_modes(text: str) -> list[tuple[str, int | None, int | None]]:
+    """ "chunk:25,ensemble@50" -> [("chunk", 25, None), ("ensemble", None, 50)].
+
+    `@N` evaluates that mode on N episodes instead of `--final-episodes` (the first N of the same seeds).
+    """
     modes = []
     for item in filter(None, (s.strip() for s in text.split(","))):
-        name, _, steps = item.partition(":")
+        spec, _, episodes = item.partition("@")
+        name, _, steps = spec.partition(":")
         if name not in ("chunk", "ensemble"):
-            raise UserError(f"--final-modes: unknown mode {name!r} (chunk[:N], ensemble)")
-        modes.append((name, int(steps) if steps else None))
+            raise UserError(f"--final-modes: unknown mode {name!r} (chunk[:N][@episodes], ensemble[@episodes])")
+        try:
+            modes.append((name, int(steps) if steps else None, int(episodes) if episodes else None))
+        except ValueError:
+            raise UserError(f"--final-modes: {item!r} is not mode[:chunk_steps][@episodes]") from None
     return modes
 
 
@@ -94,14 +101,14 @@ def snapshots(out: Path) -> list[tuple[int, float, Path]]:
     return found
 
 
-def final_eval(args: argparse.Namespace, mode: str, chunk_steps: int | None) -> dict:
+def final_eval(args: argparse.Namespace, mode: str, chunk_steps: int | None, episodes: int | None) -> dict:
     """`eval.py` on checkpoints/last in one execution mode; results kept per mode."""
     tag = mode_tag(mode, chunk_steps)
     kept = args.out / "eval" / f"eval_results_{tag}.json"
     if kept.is_file():
         return json.loads(kept.read_text())
     cmd = [sys.executable, str(REPO_ROOT / "eval.py"), f"run_dir={args.out}", "checkpoint=last"]
-    cmd += [f"episodes={args.final_episodes}", f"mode={mode}", f"workers={args.workers}"]
+    cmd += [f"episodes={episodes or args.final_episodes}", f"mode={mode}", f"workers={args.workers}"]
     cmd += ["videos=2", "fresh=true"]
     if chunk_steps:
         cmd.append(f"chunk_steps={chunk_steps}")
@@ -183,8 +190,8 @@ def main(argv: list[str] | None = None) -> int:
         atomic_write_json(store, done, indent=1)
     step, wall, _ = snaps[-1]
     finals = {}
-    for mode, chunk_steps in modes:
-        res = final_eval(args, mode, chunk_steps)
+    for mode, chunk_steps, episodes in modes:
+        res = final_eval(args, mode, chunk_steps, episodes)
         ok, n = res["successes"], res["episodes"]
         lo, hi = wilson_interval(ok, n)
         finals[mode_tag(mode, chunk_steps)] = {
@@ -212,7 +219,7 @@ def main(argv: list[str] | None = None) -> int:
     atomic_write_json(store, done, indent=1)
     plot(rows, args.out / "learn.png", f"{args.model} / {args.task} ({curve_tag} execution)")
     if args.results is not None:
-        primary = args.out / "eval" / f"eval_results_{mode_tag(*modes[0])}.json"
+        primary = args.out / "eval" / f"eval_results_{mode_tag(*modes[0][:2])}.json"
         shutil.copyfile(primary, args.out / "eval" / "eval_results.json")  # the table reads the first mode
         export_results(args.out, args.results)
     print(json.dumps(result))

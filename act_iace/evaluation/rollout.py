@@ -341,6 +341,9 @@ def summarize(target: EvalTarget, settings: EvalSettings, seeds: list[int], done
         "stage_successes": {st: sum(bool(r["stages"][st]) for r in recs) for st in stages},
         "successes": sum(bool(r["success"]) for r in recs),
         "eval_seeds": seeds,
+        # aligned with eval_seeds: what paired comparisons between policies on the same seeds read
+        "per_episode_success": [int(bool(r["success"])) for r in recs],
+        "per_episode_stages": [sum(bool(r["stages"][st]) for st in stages) for r in recs],
         "train_seeds_checked": target.demo_seeds is not None,
         "execution": execution_record(settings),
         "policy_hz": target.observation.policy_hz,
