@@ -1,15 +1,25 @@
-"""`make demo`: record a few scripted demos, train a small policy, evaluate it, print the table.
+"""`make demo`: record a few scripted demos, train a small policy, evaluate it and the shipped policy.
+
+1. record `--demos` scripted demonstrations (small images), 2. train a small policy on them (progress:
+steps, loss, ETA), 3. evaluate it, 4. evaluate the policy shipped in `policies/` (trained by this
+repository's train.py with the `cpu` profile; its provenance.json says the commit, config and demo
+seeds) on `--shipped-episodes` episodes with a video of each, 5. print both tables and the video of a
+successful episode. The small policy shows the path working in minutes; the shipped one shows what the
+recipe reaches (half an hour of training on 2 cores, docs/results.md) without waiting for it.
 
 Uses only the repository's entry points (record.py, train.py, eval.py, the table CLI) as subprocesses,
 so it exercises exactly what a user runs. Defaults fit in about 15 minutes on a 2-core CPU; every step
-is skipped when its output is already complete (a rerun only prints the table).
+is skipped when its output is already complete (a rerun only prints the tables).
 
     python experiments/demo.py [--task transfer_cube] [--demos 10] [--model act] [--train-steps 1500]
+        [--shipped policies/iace_split_transfer_cube] [--shipped-episodes 20]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import shutil
 import subprocess
 import sys
 import time
@@ -17,7 +27,19 @@ from pathlib import Path
 
 from cells import Cell, run_cell  # experiments/cells.py (this script's folder)
 
+from act_iace.user_errors import UserError
+
 REPO_ROOT = Path(__file__).resolve().parents[1]
+SHIPPED = REPO_ROOT / "policies" / "iace_split_transfer_cube"
+
+
+def first_success_video(eval_dir: Path) -> Path | None:
+    """The video of the first successful episode of an evaluation (None when no filmed episode succeeded)."""
+    for line in (eval_dir / "episodes.jsonl").read_text().splitlines():
+        rec = json.loads(line)
+        if rec.get("success") and rec.get("video"):
+            return eval_dir / rec["video"]
+    return None
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -31,7 +53,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--data", type=Path, default=Path("data/demo"), help="demos go to <data>/<task>")
     ap.add_argument("--outputs", type=Path, default=Path("outputs/demo"))
+    ap.add_argument("--shipped", type=Path, default=SHIPPED, help="a shipped policy directory ('' = skip)")
+    ap.add_argument("--shipped-episodes", type=int, default=20)
     args = ap.parse_args(argv)
+    shipped = None if str(args.shipped) in ("", ".") else args.shipped.resolve()
+    if shipped is not None and not (shipped / "policy.json").is_file():
+        raise UserError(
+            f"--shipped: {shipped}: no policy.json (a directory from python -m act_iace.policy.export)"
+        )
 
     h, w = (int(x) for x in args.image_size.split(","))
     data = (args.data / args.task).resolve()
@@ -58,7 +87,19 @@ def main(argv: list[str] | None = None) -> int:
     for model in args.model.split(","):
         print(f"\n== [{time.time() - t0:6.0f} s] train + evaluate {model}", flush=True)
         run_cell(Cell(model, args.task, 0, outputs, train, evaluate), REPO_ROOT)
-    step("results table", [py, "-m", "act_iace.evaluation.table", str(outputs)])
+    step("results table: the small policy trained now", [py, "-m", "act_iace.evaluation.table", str(outputs)])
+    if shipped is not None:
+        # evaluated in a copy, so the repository's policies/ stays as committed (eval writes beside it)
+        copy = args.outputs.resolve().with_name(args.outputs.name + "_shipped") / shipped.name
+        if not (copy / "policy.json").is_file():
+            shutil.copytree(shipped, copy, dirs_exist_ok=True)
+        step(f"evaluate the shipped policy {shipped.name} on {args.shipped_episodes} episodes", [
+            py, "eval.py", f"checkpoint={copy}", f"episodes={args.shipped_episodes}", "mode=chunk",
+            "chunk_steps=25", f"workers={args.workers}", f"videos={args.shipped_episodes}",
+        ])  # fmt: skip
+        step("results table: the shipped policy", [py, "-m", "act_iace.evaluation.table", str(copy.parent)])
+        video = first_success_video(copy / "eval")
+        print("\nvideo of a successful episode: " + (str(video) if video else "none (no episode succeeded)"))
     print(f"\ndemo done in {time.time() - t0:.0f} s; runs, videos and eval results under {outputs}")
     return 0
 

@@ -33,6 +33,10 @@ WEIGHTS_FILE = "policy.safetensors"
 CONFIG_FILE = "policy.json"
 FORMAT_VERSION = 1
 NORM_FIELDS = ("qpos_mean", "qpos_std", "action_mean", "action_std")
+# Weights only training reads: the CVAE encoder q(z | qpos, actions). Inference decodes with z = 0, so an
+# inference-only export leaves them out (a third of `act`'s parameters at the cpu profile).
+TRAINING_ONLY_PREFIXES = ("cvae.",)
+WEIGHT_DTYPES = {"float32": torch.float32, "float16": torch.float16, "bfloat16": torch.bfloat16}
 
 
 @dataclass
@@ -88,6 +92,7 @@ class Policy(nn.Module):
         self.ensembler = TemporalEnsembler(model_cfg.chunk_size, model_cfg.state_dim, self.execution.k)
         self._step = 0
         self._chunk: torch.Tensor | None = None
+        self.inference_only = False  # set by `load` of an inference-only export: no CVAE encoder
 
     @property
     def device(self) -> torch.device:
@@ -119,6 +124,11 @@ class Policy(nn.Module):
 
         Returns (loss, parts) with parts {"l1", "kl", "loss"} as detached 0-d tensors.
         """
+        if self.inference_only:
+            raise UserError(
+                "Policy.compute_loss: this policy was loaded from an inference-only export (no CVAE "
+                "encoder); train or fine-tune from the full training checkpoint instead"
+            )
         qpos, vis = self._model_inputs(batch)
         action = self.normalize_action(_as_tensor(batch["action"], self.device).float())
         is_pad = batch.get("is_pad")
@@ -178,10 +188,23 @@ class Policy(nn.Module):
         self._chunk = None
 
     # ---- checkpoints ----------------------------------------------------------------------------
-    def save(self, directory: str | os.PathLike) -> Path:
+    def save(
+        self, directory: str | os.PathLike, inference_only: bool = False, weights_dtype: str = "float32"
+    ) -> Path:
+        """Write policy.safetensors + policy.json. `inference_only` leaves out the training-only weights
+        (TRAINING_ONLY_PREFIXES); `weights_dtype` ("float16", "bfloat16") stores floating tensors at that
+        precision: both make a small artifact to ship. Loading casts back to the model's float32."""
+        if weights_dtype not in WEIGHT_DTYPES:
+            raise UserError(f"weights_dtype: unknown {weights_dtype!r}; known: {', '.join(WEIGHT_DTYPES)}")
         directory = Path(directory)
         directory.mkdir(parents=True, exist_ok=True)
-        state = {k: v.detach().contiguous().cpu() for k, v in self.model.state_dict().items()}
+        dtype = WEIGHT_DTYPES[weights_dtype]
+        state = {}
+        for k, v in self.model.state_dict().items():
+            if (inference_only or self.inference_only) and k.startswith(TRAINING_ONLY_PREFIXES):
+                continue
+            v = v.detach().contiguous().cpu()
+            state[k] = v.to(dtype) if v.is_floating_point() else v
         atomic_write(directory / WEIGHTS_FILE, lambda p: save_file(state, str(p), metadata={"format": "pt"}))
         meta = {
             "format_version": FORMAT_VERSION,
@@ -190,6 +213,8 @@ class Policy(nn.Module):
             "execution": dataclasses.asdict(self.execution),
             "observation": None if self.observation is None else self.observation.to_dict(),
             "trained_on": self.trained_on,
+            "inference_only": bool(inference_only or self.inference_only),
+            "weights_dtype": weights_dtype,
             "sha256": checksum.record(directory, WEIGHTS_FILE),
         }
         atomic_write_text(directory / CONFIG_FILE, json.dumps(meta, indent=2) + "\n")
@@ -215,7 +240,19 @@ class Policy(nn.Module):
         ex = execution or ExecutionConfig(**meta["execution"])
         policy = cls(cfg, stats, ex, False, obs, meta.get("trained_on"))
         checksum.verify(directory, meta.get("sha256"), meta_path)
-        policy.model.load_state_dict(load_file(str(weights_path)), strict=True)
+        state = load_file(str(weights_path))  # load_state_dict casts float16/bfloat16 back to float32
+        if not meta.get("inference_only"):
+            policy.model.load_state_dict(state, strict=True)
+            return policy.to(map_location)
+        missing, unexpected = policy.model.load_state_dict(state, strict=False)
+        missing = [k for k in missing if not k.startswith(TRAINING_ONLY_PREFIXES)]
+        if missing or unexpected:
+            raise UserError(
+                f"{weights_path}: inference-only weights do not fit the model in {meta_path.name} "
+                f"(missing {missing[:3]}, unexpected {unexpected[:3]})"
+            )
+        policy.model.cvae = None  # training-only, and its weights were not shipped
+        policy.inference_only = True
         return policy.to(map_location)
 
 

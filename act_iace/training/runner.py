@@ -11,6 +11,7 @@ from typing import Any
 from omegaconf import OmegaConf
 
 from act_iace.atomic import atomic_write_text, remove_stale_temporaries
+from act_iace.provenance import source_revision
 from act_iace.training.checkpoint import recover_interrupted_swaps
 from act_iace.training.distributed import init_distributed, shutdown_distributed
 from act_iace.training.hooks import CheckpointHook
@@ -58,6 +59,9 @@ def run(cfg: RunConfig, run_dir: str | Path, hooks: Sequence[CheckpointHook] = (
                 saved = {**cfg.resolved, "resume": None}
                 atomic_write_text(rd.root / "config.yaml", OmegaConf.to_yaml(OmegaConf.create(saved)))
                 info["started"] = time.strftime("%Y-%m-%dT%H:%M:%S%z")
+                info["code"] = source_revision()  # the commit that trained it (None outside a checkout)
+            else:
+                info["code_at_resume"] = source_revision()
             rd.write_run_json("running", **info)
         trainer = Trainer(cfg, rd, ctx, hooks)
         if ctx.is_main:

@@ -1,0 +1,101 @@
+"""The shipped-policy export: inference-only, half-precision weights that predict what the source does."""
+
+from __future__ import annotations
+
+import json
+import os
+
+import pytest
+import torch
+from safetensors import safe_open
+
+from act_iace.models import MODELS
+from act_iace.policy import CONFIG_FILE, WEIGHTS_FILE, Policy
+from act_iace.policy.export import PROVENANCE_FILE, TRAIN_CONFIG_FILE, export_policy, main
+from act_iace.user_errors import UserError, run_main
+from tests.policy.test_policy import batch, make_policy, obs
+
+
+def fake_run(tmp_path, policy: Policy, code: dict | None = None):
+    """A run directory as train.py leaves it, with only what the export reads."""
+    run = tmp_path / "run"
+    policy.trained_on = {"seed": 3, "demo_seeds": [0, 1, 2]}
+    policy.save(run / "checkpoints" / "last")
+    (run / "checkpoints" / "last" / "train_state.json").write_text(json.dumps({"step": 120}))
+    (run / "run.json").write_text(
+        json.dumps({"status": "complete", "model": policy.model_cfg.name, "code": code})
+    )
+    (run / "config.yaml").write_text("seed: 3\n")
+    (run / "eval").mkdir()
+    (run / "eval" / "eval_results_chunk25.json").write_text(
+        json.dumps({"successes": 4, "episodes": 5, "checkpoint": "last", "eval_seeds": [100000, 100004]})
+    )
+    return run
+
+
+@pytest.mark.parametrize("name", list(MODELS))
+def test_export_drops_the_cvae_halves_the_weights_and_predicts_like_the_source(name, tmp_path) -> None:
+    policy = make_policy(name, mode="chunk", n_steps=3)
+    policy.eval()
+    run = fake_run(tmp_path, policy, code={"commit": "abc", "dirty": False})
+    prov = export_policy(run, tmp_path / "shipped", dtype="float16")
+
+    out = tmp_path / "shipped"
+    assert sorted(p.name for p in out.iterdir()) == sorted(
+        [CONFIG_FILE, WEIGHTS_FILE, PROVENANCE_FILE, TRAIN_CONFIG_FILE]
+    )
+    with safe_open(str(out / WEIGHTS_FILE), "pt") as f:
+        keys = list(f.keys())
+        dtypes = {f.get_tensor(k).dtype for k in keys}
+    assert not any(k.startswith("cvae.") for k in keys)
+    assert any(k.startswith("cvae.") for k in policy.model.state_dict())
+    assert dtypes <= {torch.float16, torch.int64, torch.bool}
+    full = (run / "checkpoints" / "last" / WEIGHTS_FILE).stat().st_size
+    assert prov["weights_bytes"] < 0.5 * full  # half precision and no CVAE encoder
+    assert prov["trained_by"] == {"commit": "abc", "dirty": False} and prov["step"] == 120
+    assert prov["demo_seeds"] == [0, 1, 2] and prov["training_seed"] == 3
+    assert prov["source_eval"]["eval_results_chunk25.json"]["successes"] == 4
+
+    shipped = Policy.load(out)
+    shipped.eval()
+    assert shipped.inference_only and shipped.model.cvae is None
+    assert shipped.model_cfg == policy.model_cfg and shipped.observation == policy.observation
+    for seed in range(3):
+        x = obs(seed)
+        ref, got = policy.predict_chunk(x), shipped.predict_chunk(x)
+        scale = ref.abs().max().item()
+        assert torch.allclose(got, ref, atol=2e-3 * scale + 1e-4), (got - ref).abs().max()
+    with pytest.raises(UserError, match="inference-only export"):
+        shipped.compute_loss(batch())
+
+
+def test_export_of_an_export_keeps_it_inference_only(tmp_path) -> None:
+    policy = make_policy("act")
+    export_policy(fake_run(tmp_path, policy), tmp_path / "a")
+    export_policy(tmp_path / "a", tmp_path / "b", dtype="float32")
+    again = Policy.load(tmp_path / "b")
+    assert again.inference_only and json.loads((tmp_path / "b" / CONFIG_FILE).read_text())["inference_only"]
+
+
+def test_a_stated_commit_is_marked_as_stated(tmp_path) -> None:
+    run = fake_run(tmp_path, make_policy("act"), code=None)
+    assert export_policy(run, tmp_path / "s")["trained_by"] is None
+    prov = export_policy(run, tmp_path / "s", commit="deadbeef")
+    assert prov["trained_by"] == {"commit": "deadbeef", "stated_at_export": True}
+
+
+def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, monkeypatch) -> None:
+    monkeypatch.setattr(os, "environ", dict(os.environ))  # run_main marks the environment for children
+    run = fake_run(tmp_path, make_policy("act"))
+    cases = [
+        ([str(tmp_path / "nowhere"), "--out", str(tmp_path / "o")], "neither a run directory"),
+        ([str(run), "--out", str(tmp_path / "o"), "--checkpoint", "best"], "no policy checkpoint there"),
+        ([str(run), "--out", str(tmp_path / "o"), "--dtype", "int8"], "--dtype: unknown 'int8'"),
+    ]
+    for argv, message in cases:
+        with pytest.raises(SystemExit) as exit_info:
+            run_main(lambda a=argv: main(a), "export", argv=[])
+        assert exit_info.value.code == 2
+        err = capsys.readouterr().err.strip()
+        assert message in err and len(err.splitlines()) == 1, err
+    assert not (tmp_path / "o").exists() and not (tmp_path / "o.tmp").exists()
