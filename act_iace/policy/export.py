@@ -66,14 +66,16 @@ def export_policy(
     code = run_json.get("code")
     if code is None and commit:
         code = {"commit": commit, "stated_at_export": True}
-    train_state = ckpt / "train_state.json"
+    train_state = ckpt / "train_state.json"  # the training checkpoint's progress (step, wall time)
+    progress = json.loads(train_state.read_text()).get("progress", {}) if train_state.is_file() else {}
     out = Path(out)
     tmp = out.with_name(out.name + ".tmp")
     shutil.rmtree(tmp, ignore_errors=True)
     policy.save(tmp, inference_only=True, weights_dtype=dtype)
     provenance = {
         "source_checkpoint": str(ckpt),
-        "step": json.loads(train_state.read_text()).get("step") if train_state.is_file() else None,
+        "step": progress.get("step"),
+        "train_wall_s": progress.get("train_wall_s"),
         "trained_by": code,  # None: not recorded and not stated
         "exported_by": source_revision(),
         "weights_dtype": dtype,

@@ -21,7 +21,8 @@ def fake_run(tmp_path, policy: Policy, code: dict | None = None):
     run = tmp_path / "run"
     policy.trained_on = {"seed": 3, "demo_seeds": [0, 1, 2]}
     policy.save(run / "checkpoints" / "last")
-    (run / "checkpoints" / "last" / "train_state.json").write_text(json.dumps({"step": 120}))
+    progress = {"progress": {"step": 120, "train_wall_s": 9.5}}
+    (run / "checkpoints" / "last" / "train_state.json").write_text(json.dumps(progress))
     (run / "run.json").write_text(
         json.dumps({"status": "complete", "model": policy.model_cfg.name, "code": code})
     )
@@ -52,7 +53,8 @@ def test_export_drops_the_cvae_halves_the_weights_and_predicts_like_the_source(n
     assert dtypes <= {torch.float16, torch.int64, torch.bool}
     full = (run / "checkpoints" / "last" / WEIGHTS_FILE).stat().st_size
     assert prov["weights_bytes"] < 0.5 * full  # half precision and no CVAE encoder
-    assert prov["trained_by"] == {"commit": "abc", "dirty": False} and prov["step"] == 120
+    assert prov["trained_by"] == {"commit": "abc", "dirty": False}
+    assert prov["step"] == 120 and prov["train_wall_s"] == 9.5
     assert prov["demo_seeds"] == [0, 1, 2] and prov["training_seed"] == 3
     assert prov["source_eval"]["eval_results_chunk25.json"]["successes"] == 4
 
