@@ -1,4 +1,5 @@
-"""Success-rate statistics: Wilson score intervals and means over seeds."""
+"""Success-rate statistics: Wilson score intervals, means over seeds, and paired comparisons (McNemar,
+Newcombe's interval for a paired difference)."""
 
 from __future__ import annotations
 
@@ -57,3 +58,56 @@ def pool_seeds(counts: Sequence[tuple[int, int]], z: float = Z95) -> CellStats:
     eps = sum(n for _, n in counts)
     lo, hi = wilson_interval(succ, eps, z)
     return CellStats(mean=mean, lo=lo, hi=hi, successes=succ, episodes=eps, seeds=len(counts))
+
+
+def mcnemar_exact_p(b: int, c: int) -> float:
+    """Exact two-sided McNemar p-value from the discordant pair counts `b` and `c`.
+
+    Under "no difference" each discordant pair falls either way with probability 1/2, so b ~ Bin(b + c,
+    1/2); the p-value is twice the smaller tail, capped at 1 (1 when there are no discordant pairs).
+    """
+    if b < 0 or c < 0:
+        raise ValueError(f"mcnemar_exact_p: counts must be >= 0, got b={b}, c={c}")
+    n = b + c
+    if n == 0:
+        return 1.0
+    tail = sum(math.comb(n, k) for k in range(min(b, c) + 1)) / 2**n
+    return min(1.0, 2.0 * tail)
+
+
+def paired_difference_interval(a: int, b: int, c: int, d: int, z: float = Z95) -> tuple[float, float]:
+    """95% interval for p1 - p2 from paired binary outcomes: Newcombe's method 10 (square-and-add of
+    Wilson intervals, with a correlation term), as fractions in [-1, 1].
+
+    Pairs: a = both succeed, b = first only, c = second only, d = both fail; p1 = (a + b) / n,
+    p2 = (a + c) / n, difference (b - c) / n. With (l1, u1), (l2, u2) the Wilson intervals of p1 and p2:
+
+        lower = D - sqrt((p1 - l1)^2 - 2 phi (p1 - l1)(u2 - p2) + (u2 - p2)^2)
+        upper = D + sqrt((p2 - l2)^2 - 2 phi (p2 - l2)(u1 - p1) + (u1 - p1)^2)
+
+    phi estimates the correlation of the two outcomes: (ad - bc) / sqrt((a+b)(c+d)(a+c)(b+d)), with
+    ad - bc replaced by ad - bc - n/2 when it exceeds n/2 and by 0 when it lies in [0, n/2], and phi = 0
+    when a margin is empty (Newcombe, Stat. Med. 17:2635-2650, 1998; the form of Fagerland, Lydersen &
+    Laake, "Statistical Analysis of Contingency Tables", 2017, ch. 8, and of Altman et al., "Statistics
+    with Confidence", 2000). The pairs are treated as independent.
+    """
+    if min(a, b, c, d) < 0:
+        raise ValueError(f"paired_difference_interval: counts must be >= 0, got {(a, b, c, d)}")
+    n = a + b + c + d
+    if n == 0:
+        raise ValueError("paired_difference_interval: no pairs")
+    p1, p2 = (a + b) / n, (a + c) / n
+    l1, u1 = wilson_interval(a + b, n, z)
+    l2, u2 = wilson_interval(a + c, n, z)
+    margins = (a + b) * (c + d) * (a + c) * (b + d)
+    phi = 0.0
+    if margins > 0:
+        cross = a * d - b * c
+        if cross > n / 2:
+            phi = (cross - n / 2) / math.sqrt(margins)
+        elif cross < 0:
+            phi = cross / math.sqrt(margins)
+    diff = p1 - p2
+    lower = diff - math.sqrt(max(0.0, (p1 - l1) ** 2 - 2 * phi * (p1 - l1) * (u2 - p2) + (u2 - p2) ** 2))
+    upper = diff + math.sqrt(max(0.0, (p2 - l2) ** 2 - 2 * phi * (p2 - l2) * (u1 - p1) + (u1 - p1) ** 2))
+    return max(-1.0, lower), min(1.0, upper)

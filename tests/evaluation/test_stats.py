@@ -1,6 +1,6 @@
 import pytest
 
-from act_iace.evaluation.stats import pool_seeds, wilson_interval
+from act_iace.evaluation.stats import mcnemar_exact_p, paired_difference_interval, pool_seeds, wilson_interval
 
 
 @pytest.mark.parametrize(
@@ -42,3 +42,50 @@ def test_pool_seeds_rejects_empty_and_invalid():
         pool_seeds([])
     with pytest.raises(ValueError, match="invalid"):
         pool_seeds([(3, 2)])
+
+
+@pytest.mark.parametrize(
+    "b, c, p",
+    [
+        (1, 7, 18 / 256),  # 2 * P(X <= 1), X ~ Bin(8, 1/2) = 2 * (1 + 8) / 256
+        (7, 1, 18 / 256),  # symmetric
+        (0, 5, 2 / 32),  # 2 * (1/2)^5
+        (3, 3, 1.0),  # 2 * P(X <= 3) for Bin(6, 1/2) = 2 * 42/64 > 1: capped
+        (0, 0, 1.0),  # no discordant pairs: no evidence either way
+        (6, 16, 220112 / 2**22),  # 2 * sum_{k<=6} C(22, k) / 2^22 = 2 * 110056 / 4194304
+    ],
+)
+def test_mcnemar_exact_hand_computed(b, c, p):
+    assert mcnemar_exact_p(b, c) == pytest.approx(p, rel=1e-12)
+
+
+@pytest.mark.parametrize(
+    "abcd, lo, hi",
+    [
+        # Bentur et al. 2009 (Fagerland, Lydersen & Laake 2017, ch. 8): a=1, b=1, c=7, d=12, n=21.
+        # p1 = 2/21, p2 = 8/21, Wilson (0.02652, 0.28914) and (0.20751, 0.59121); ad - bc = 5 <= n/2 so
+        # phi = 0: lower = -0.28571 - sqrt(0.06872^2 + 0.21026^2),
+        #          upper = -0.28571 + sqrt(0.17344^2 + 0.19391^2)
+        ((1, 1, 7, 12), -0.50692, -0.02556),
+        # Cavo et al. 2012 (same chapter): a=59, b=6, c=16, d=80, n=161; ad - bc = 4624 > n/2, so
+        # phi = (4624 - 80.5) / sqrt(65 * 96 * 75 * 86) = 0.71617
+        ((59, 6, 16, 80), -0.11862, -0.00463),
+        # ad - bc = -2 < 0: phi = -2 / sqrt(8 * 2 * 4 * 6) = -0.10206
+        ((3, 5, 1, 1), -0.04354, 0.68471),
+    ],
+)
+def test_newcombe_paired_interval_hand_computed(abcd, lo, hi):
+    got_lo, got_hi = paired_difference_interval(*abcd)
+    assert got_lo == pytest.approx(lo, abs=1e-5)
+    assert got_hi == pytest.approx(hi, abs=1e-5)
+
+
+def test_newcombe_paired_interval_edges():
+    lo, hi = paired_difference_interval(0, 0, 0, 10)  # all fail in both: difference 0, interval around it
+    assert lo < 0 < hi and hi == pytest.approx(wilson_interval(0, 10)[1])  # phi = 0: u1 - p1 on the upper
+    lo, hi = paired_difference_interval(0, 10, 0, 0)  # model always, baseline never
+    assert hi == 1.0 and 0 < lo < 1
+    with pytest.raises(ValueError, match="no pairs"):
+        paired_difference_interval(0, 0, 0, 0)
+    with pytest.raises(ValueError, match=">= 0"):
+        mcnemar_exact_p(-1, 2)
