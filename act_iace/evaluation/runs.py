@@ -1,17 +1,36 @@
 """Find and load run directories (docs/interfaces.md, "Run directories") without guessing.
 
-A run directory is any directory holding ``run.json`` or ``eval/eval_results.json``. Broken or
+A run directory is any directory holding ``run.json`` or ``eval/eval_results[_<mode>].json``. Broken or
 incomplete runs are reported as problems (one line each), never raised and never patched up.
+
+Execution modes: ``eval/eval_results.json`` is a run's primary evaluation; a run evaluated in several
+modes keeps each as ``eval/eval_results_<mode>.json`` (``mode`` a tag such as ``chunk25`` or
+``ensemble``; experiments/cells.py and experiments/learn.py write them). ``mode=None`` reads the primary.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
+import re
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from act_iace.user_errors import UserError
+
 RESULT_KEYS = ("model", "task", "seed", "episodes", "stages", "stage_successes", "successes")
+MODE_TAG = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")
+
+
+def results_name(mode: str | None = None) -> str:
+    """The results file of an execution mode, relative to the run directory (None: the primary one)."""
+    if mode is None:
+        return "eval/eval_results.json"
+    if not MODE_TAG.fullmatch(mode):
+        raise ValueError(f"{mode!r} is not a mode tag (letters, digits, '_', '-', '.'; e.g. chunk25)")
+    return f"eval/eval_results_{mode}.json"
 
 
 @dataclass
@@ -34,8 +53,9 @@ class EvalResult:
 class RunRecord:
     path: Path
     run: dict[str, Any] | None = None  # run.json
-    result: EvalResult | None = None  # eval/eval_results.json
+    result: EvalResult | None = None  # eval/eval_results.json, or the file of the mode asked for
     problems: list[str] = field(default_factory=list)
+    results_file: str = "eval/eval_results.json"
 
     @property
     def status(self) -> str | None:
@@ -90,11 +110,12 @@ def _read_json(path: Path, rec: RunRecord) -> Any:
         return None
 
 
-def load_run(path: str | Path) -> RunRecord:
-    """Load one run directory; every defect lands in ``problems`` instead of raising."""
+def load_run(path: str | Path, mode: str | None = None) -> RunRecord:
+    """Load one run directory (its results of execution `mode`, see `results_name`); every defect lands
+    in ``problems`` instead of raising."""
     path = Path(path)
-    rec = RunRecord(path=path)
-    run_file, res_file = path / "run.json", path / "eval" / "eval_results.json"
+    rec = RunRecord(path=path, results_file=results_name(mode))
+    run_file, res_file = path / "run.json", path / rec.results_file
     if run_file.is_file():
         data = _read_json(run_file, rec)
         if data is not None and not isinstance(data, dict):
@@ -120,11 +141,61 @@ def load_run(path: str | Path) -> RunRecord:
     return rec
 
 
-def find_runs(root: str | Path) -> list[RunRecord]:
-    """All run directories under ``root`` (recursively), sorted by path."""
+def find_runs(root: str | Path, mode: str | None = None) -> list[RunRecord]:
+    """All run directories under ``root`` (recursively), sorted by path, with their `mode` results."""
     root = Path(root)
     if not root.is_dir():
         raise FileNotFoundError(f"{root}: not a directory")
     dirs = {p.parent for p in root.rglob("run.json")}
-    dirs |= {p.parent.parent for p in root.rglob("eval/eval_results.json")}
-    return [load_run(d) for d in sorted(dirs)]
+    dirs |= {p.parent.parent for p in root.rglob("eval/eval_results*.json")}
+    return [load_run(d, mode) for d in sorted(dirs)]
+
+
+def parse_source(text: str) -> tuple[str | None, Path]:
+    """A results directory on a command line: ``DIR`` or ``LABEL=DIR`` (a variant label, see `relabel`)."""
+    label, sep, directory = text.partition("=")
+    if not sep:
+        return None, Path(text)
+    if not MODE_TAG.fullmatch(label):
+        raise ValueError(f"{text}: expected DIR or LABEL=DIR with a label of letters, digits, '_', '-'")
+    return label, Path(directory)
+
+
+def parse_sources(texts: Sequence[str], mode: str | None = None) -> list[tuple[str | None, Path]]:
+    """A command line's ``[LABEL=]DIR`` arguments (and its --mode), checked: a UserError names the bad one."""
+    try:
+        results_name(mode)
+    except ValueError as e:
+        raise UserError(f"--mode: {e}") from None
+    sources = []
+    for text in texts:
+        try:
+            label, directory = parse_source(text)
+        except ValueError as e:
+            raise UserError(f"results directories: {e}") from None
+        if not directory.is_dir():
+            raise UserError(f"results directories: {directory}: not a directory")
+        sources.append((label, directory))
+    return sources
+
+
+def variant_name(model: str, label: str | None) -> str:
+    """The row name of `model` in a labelled results directory: ``iace_split[capmatch]``."""
+    return model if label is None else f"{model}[{label}]"
+
+
+def base_model(name: str) -> str:
+    return name.split("[", 1)[0]
+
+
+def load_sources(sources: Sequence[tuple[str | None, Path]], mode: str | None = None) -> list[RunRecord]:
+    """The runs of several results directories; a labelled directory's models are renamed
+    ``<model>[<label>]`` so that a variant (e.g. the capacity-matched IACE) is its own row, not a
+    duplicate of the default run of the same (model, task, seed)."""
+    records = []
+    for label, root in sources:
+        for rec in find_runs(root, mode):
+            if label is not None and rec.result is not None:
+                rec.result = dataclasses.replace(rec.result, model=variant_name(rec.result.model, label))
+            records.append(rec)
+    return records

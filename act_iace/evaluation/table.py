@@ -1,9 +1,14 @@
 """The paper-style results table (Table I): models x (task, stage), async tasks above sync ones.
 
     python -m act_iace.evaluation.table outputs/ [--format md|latex|csv] [--out FILE] [--checkpoint best]
+    python -m act_iace.evaluation.table results/cpu --mode ensemble        # eval/eval_results_ensemble.json
+    python -m act_iace.evaluation.table results/cpu capmatch=results/cpu-capmatch   # a labelled variant
 
 Cell = mean over training seeds of the per-seed success rate (%), with the Wilson 95% interval of the
 episode counts pooled over seeds. A cell with no evaluated run is shown as missing ("—"), never as 0.
+`--mode TAG` reads each run's `eval/eval_results_<TAG>.json` (a run without one is missing); without it,
+the primary `eval/eval_results.json`. The caption names the execution the results record. A directory
+given as `LABEL=DIR` shows its models as `<model>[LABEL]` rows (act_iace.evaluation.runs.load_sources).
 """
 
 from __future__ import annotations
@@ -17,8 +22,16 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from act_iace.evaluation.runs import EvalResult, RunRecord, find_runs
+from act_iace.evaluation.runs import (
+    EvalResult,
+    RunRecord,
+    base_model,
+    load_sources,
+    parse_sources,
+    results_name,
+)
 from act_iace.evaluation.stats import CellStats, pool_seeds
+from act_iace.user_errors import UserError, run_main
 
 MODEL_ORDER = ("act", "iace_single", "iace_split", "noiace_single", "noiace_split")
 TASK_ORDER = (
@@ -48,6 +61,8 @@ class ResultsTable:
     seeds: list[int]  # distinct training seeds
     checkpoints: list[str]
     problems: list[str] = field(default_factory=list)
+    executions: list[str] = field(default_factory=list)  # execution_label of every result used
+    mode: str | None = None  # the results file read: eval_results_<mode>.json (None: eval_results.json)
 
     def cell(self, model: str, task: str, column: str) -> CellStats | None:
         return self.cells.get((model, task, column))
@@ -57,25 +72,44 @@ class ResultsTable:
             lo, hi = min(values, default=0), max(values, default=0)
             return str(lo) if lo == hi else f"{lo}-{hi}"
 
+        source = "eval_results.json" if self.mode is None else f"eval_results_{self.mode}.json"
         return (
             f"Success rate (%): mean over {len(self.seeds)} training seed(s) "
             f"({', '.join(map(str, self.seeds))}) of {span(self.episodes)} evaluation episodes each "
-            f"(checkpoint: {', '.join(self.checkpoints) or MISSING}); [95% Wilson interval from the "
+            f"(checkpoint: {', '.join(self.checkpoints) or MISSING}; execution: "
+            f"{'; '.join(self.executions) or 'unknown'}, from {source}); [95% Wilson interval from the "
             f"episodes pooled over seeds]. {missing} = not evaluated."
         )
 
 
-def _order(values: Sequence[str], known: Sequence[str]) -> list[str]:
+def execution_label(raw: dict) -> str:
+    """How an eval_results.json document says its episodes were executed, in words."""
+    ex = raw.get("execution")
+    if not isinstance(ex, dict) or "mode" not in ex:
+        return "not recorded"
+    if ex["mode"] == "ensemble":
+        return f"temporal ensembling (k={ex.get('k')})"
+    if ex["mode"] == "chunk":
+        steps = ex.get("chunk_steps")
+        return f"chunked, a new chunk every {steps} steps" if steps else "chunked, whole chunks"
+    return str(ex["mode"])
+
+
+def ordered(values: Sequence[str], known: Sequence[str]) -> list[str]:
+    """Known names in `known`'s order, a variant (``name[label]``) right after its base name."""
     rank = {v: i for i, v in enumerate(known)}
-    return sorted(set(values), key=lambda v: (rank.get(v, len(rank)), v))
+    return sorted(set(values), key=lambda v: (rank.get(base_model(v), len(rank)), base_model(v), v))
 
 
 def _count(r: EvalResult, column: str) -> int:
     return r.successes if column == SUCCESS else r.stage_successes[column]
 
 
-def build_table(records: Sequence[RunRecord | EvalResult], checkpoint: str | None = None) -> ResultsTable:
-    """Group results by (model, task) cell; problems (bad runs, duplicates, stage mismatch) are listed."""
+def build_table(
+    records: Sequence[RunRecord | EvalResult], checkpoint: str | None = None, mode: str | None = None
+) -> ResultsTable:
+    """Group results by (model, task) cell; problems (bad runs, duplicates, stage mismatch) are listed.
+    `mode` only labels the caption: the records were loaded with it (act_iace.evaluation.runs)."""
     problems: list[str] = []
     results: list[tuple[str, EvalResult]] = []
     for rec in records:
@@ -85,7 +119,7 @@ def build_table(records: Sequence[RunRecord | EvalResult], checkpoint: str | Non
         problems.extend(rec.problems)
         if rec.result is None:
             if rec.status is not None:
-                problems.append(f"{rec.path}: status {rec.status!r}, not evaluated")
+                problems.append(f"{rec.path}: status {rec.status!r}, not evaluated (no {rec.results_file})")
             continue
         if rec.status not in (None, "complete"):  # e.g. a run stopped at a time limit: used, but said
             problems.append(f"{rec.path}: evaluated although run.json status is {rec.status!r}")
@@ -101,7 +135,8 @@ def build_table(records: Sequence[RunRecord | EvalResult], checkpoint: str | Non
         if len(group) > 1:  # which one is right is not ours to guess
             paths = ", ".join(p for p, _ in group)
             problems.append(
-                f"{model}/{task} seed {seed}: {len(group)} evaluated runs ({paths}); all excluded"
+                f"{model}/{task} seed {seed}: {len(group)} evaluated runs ({paths}); all excluded "
+                "(a variant's directory can be labelled: LABEL=DIR)"
             )
             continue
         kept.append(group[0][1])
@@ -121,7 +156,7 @@ def build_table(records: Sequence[RunRecord | EvalResult], checkpoint: str | Non
         usable.append(r)
 
     tasks: list[TaskColumns] = []
-    for task in _order(stages_of, TASK_ORDER):
+    for task in ordered(stages_of, TASK_ORDER):
         cols = list(stages_of[task])
         rs = [r for r in usable if r.task == task]
         if not cols or any(r.successes != r.stage_successes[cols[-1]] for r in rs):
@@ -140,13 +175,15 @@ def build_table(records: Sequence[RunRecord | EvalResult], checkpoint: str | Non
                 for col in t.columns:
                     cells[(model, task, col)] = pool_seeds([(_count(r, col), r.episodes) for r in rs])
     return ResultsTable(
-        models=_order([r.model for r in usable] + list(MODEL_ORDER), MODEL_ORDER),
+        models=ordered([r.model for r in usable] + list(MODEL_ORDER), MODEL_ORDER),
         tasks=tasks,
         cells=cells,
         episodes=sorted({r.episodes for r in usable}),
         seeds=sorted({r.seed for r in usable}),
         checkpoints=sorted({r.checkpoint for r in usable}),
         problems=problems,
+        executions=sorted({execution_label(r.raw) for r in usable}),
+        mode=mode,
     )
 
 
@@ -158,7 +195,7 @@ def format_cell(c: CellStats | None) -> str:
 
 def _blocks(table: ResultsTable) -> list[tuple[str, list[TaskColumns]]]:
     out = []
-    for kind in _order([t.kind for t in table.tasks], KIND_ORDER):
+    for kind in ordered([t.kind for t in table.tasks], KIND_ORDER):
         out.append((KIND_TITLES.get(kind, f"{kind} tasks"), [t for t in table.tasks if t.kind == kind]))
     return out
 
@@ -245,23 +282,24 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(
         prog="python -m act_iace.evaluation.table", description=__doc__.splitlines()[0]
     )
-    ap.add_argument("outputs", type=Path, help="directory holding run directories (searched recursively)")
+    ap.add_argument(
+        "outputs",
+        nargs="+",
+        help="directories holding run directories (searched recursively); LABEL=DIR "
+        "shows that directory's models as <model>[LABEL]",
+    )
     ap.add_argument("--format", choices=sorted(FORMATTERS), default="md")
     ap.add_argument("--out", type=Path, default=None, help="write here (atomically) instead of stdout")
     ap.add_argument("--checkpoint", default=None, help="only results of this checkpoint (best|last)")
+    ap.add_argument("--mode", default=None, help="read eval/eval_results_<MODE>.json (chunk25, ensemble)")
     args = ap.parse_args(argv)
-    if not args.outputs.is_dir():
-        print(f"table: {args.outputs}: not a directory", file=sys.stderr)
-        return 2
-    table = build_table(find_runs(args.outputs), checkpoint=args.checkpoint)
+    sources = parse_sources(args.outputs, args.mode)
+    table = build_table(load_sources(sources, args.mode), checkpoint=args.checkpoint, mode=args.mode)
     for p in table.problems:
         print(f"warning: {p}", file=sys.stderr)
     if not table.cells:
-        print(
-            f"table: {args.outputs}: no evaluated runs (no eval/eval_results.json below it)",
-            file=sys.stderr,
-        )
-        return 2
+        dirs = ", ".join(str(d) for _, d in sources)
+        raise UserError(f"{dirs}: no evaluated runs (no {results_name(args.mode)} below it)")
     text = FORMATTERS[args.format](table)
     if args.out is None:
         sys.stdout.write(text)
@@ -274,6 +312,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    from act_iace.user_errors import run_main
-
     sys.exit(run_main(main, "table"))

@@ -5,6 +5,7 @@ import pytest
 from act_iace.evaluation.runs import find_runs, load_run
 from act_iace.evaluation.stats import wilson_interval
 from act_iace.evaluation.table import MISSING, SUCCESS, build_table, main, to_csv, to_latex, to_markdown
+from act_iace.user_errors import UserError
 
 FT = ("fold", "pick", "place")
 
@@ -114,7 +115,12 @@ def test_cli_writes_each_format(outputs, tmp_path, capsys):
     assert main([str(outputs)]) == 0
     captured = capsys.readouterr()
     assert "| iace_split |" in captured.out and "status 'failed'" in captured.err
-    assert main([str(tmp_path / "nope")]) == 2
+    with pytest.raises(UserError, match="nope: not a directory"):
+        main([str(tmp_path / "nope")])
+    with pytest.raises(UserError, match="no evaluated runs"):
+        main([str(outputs), "--mode", "chunk7"])
+    with pytest.raises(UserError, match="--mode: 'a/b' is not a mode tag"):
+        main([str(outputs), "--mode", "a/b"])
 
 
 def test_evaluated_unfinished_run_is_used_and_flagged(tmp_path, make_run):
@@ -126,3 +132,39 @@ def test_evaluated_unfinished_run_is_used_and_flagged(tmp_path, make_run):
     assert t.cell("act", "lift_board", "lift").mean == 0.25
     assert any("evaluated although run.json status is 'failed'" in p for p in t.problems)
     assert any("status 'complete', not evaluated" in p for p in t.problems)
+
+
+def _add_mode(run, tag: str, successes: int, execution: dict) -> None:
+    """A second execution mode's results beside a run's primary eval_results.json."""
+    doc = json.loads((run / "eval" / "eval_results.json").read_text())
+    doc.update(successes=successes, execution=execution)
+    doc["stage_successes"][doc["stages"][-1]] = successes
+    (run / "eval" / f"eval_results_{tag}.json").write_text(json.dumps(doc))
+
+
+def test_mode_reads_that_modes_results_and_says_so(tmp_path, make_run, capsys):
+    a = make_run(tmp_path, "act", "lift_board", 0, {"grasp": 20, "lift": 10}, kind="sync")
+    _add_mode(a, "chunk25", 20, {"mode": "chunk", "chunk_steps": 25})
+    make_run(tmp_path, "iace_split", "lift_board", 0, {"grasp": 20, "lift": 5}, kind="sync")  # no chunk25
+    primary = build_table(find_runs(tmp_path))
+    assert primary.cell("act", "lift_board", "lift").mean == 0.4
+    assert "temporal ensembling (k=0.01), from eval_results.json" in primary.caption()
+    chunked = build_table(find_runs(tmp_path, mode="chunk25"), mode="chunk25")
+    assert chunked.cell("act", "lift_board", "lift").mean == 0.8
+    assert chunked.cell("iace_split", "lift_board", "lift") is None  # missing, not its other mode's number
+    assert "chunked, a new chunk every 25 steps, from eval_results_chunk25.json" in chunked.caption()
+    assert main([str(tmp_path), "--mode", "chunk25"]) == 0
+    out = capsys.readouterr()
+    row = next(x for x in out.out.splitlines() if x.startswith("| iace_split |"))
+    assert MISSING in row and "20.0" not in row and "no eval/eval_results_chunk25.json" in out.err
+
+
+def test_labelled_directory_is_a_variant_row(tmp_path, make_run, capsys):
+    make_run(tmp_path / "cpu", "iace_split", "lift_board", 0, {"grasp": 20, "lift": 10}, kind="sync")
+    make_run(tmp_path / "cpu", "act", "lift_board", 0, {"grasp": 20, "lift": 5}, kind="sync")
+    make_run(tmp_path / "cap", "iace_split", "lift_board", 0, {"grasp": 20, "lift": 15}, kind="sync")
+    assert main([str(tmp_path / "cpu"), f"capmatch={tmp_path / 'cap'}"]) == 0
+    rows = [x.split(" |")[0] for x in capsys.readouterr().out.splitlines() if x.startswith("| ")][1:]
+    assert rows[:3] == ["| act", "| iace_single", "| iace_split"] and rows[3] == "| iace_split[capmatch]"
+    assert main([str(tmp_path / "cpu"), str(tmp_path / "cap")]) == 0  # unlabelled: the same cell twice
+    assert "2 evaluated runs" in capsys.readouterr().err
