@@ -1,1 +1,1 @@
-"""Benchmarks: `python -m act_iace.bench {data,model,train,sim}` print one JSON object each."""
+"""Benchmarks: `python -m act_iace.bench {data,model,train,sim,eval,gpu,capacity}`."""

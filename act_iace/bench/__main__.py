@@ -7,7 +7,7 @@ import sys
 
 from act_iace.user_errors import UserError, run_main
 
-BENCHMARKS = ("data", "model", "train", "sim", "eval", "gpu")
+BENCHMARKS = ("data", "model", "train", "sim", "eval", "gpu", "capacity")
 
 
 def main(argv: list[str] | None = None) -> None:
