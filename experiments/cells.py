@@ -1,21 +1,115 @@
-"""One cell of the ablation grid (model x task x seed): train, then evaluate, skipping what is done.
+"""One cell of a grid (model x task x seed): demos, train, evaluate, export, skipping what is done.
 
-Each cell has a fixed run directory ``<outputs>/<model>_<task>_s<seed>`` so that a rerun of the grid
-finds it without guessing. The steps run the repository's own entry points (``train.py``, ``eval.py``)
-as subprocesses, which is why this lives in `experiments/` and not in the library (STYLE rule 12).
+Each cell has a fixed run directory ``<outputs>/<model>_<task>_s<seed>`` so that a rerun finds it without
+guessing. The steps run the repository's own entry points (``record.py``, ``train.py``, ``eval.py``) as
+subprocesses, which is why this lives in `experiments/` and not in the library (STYLE rule 12).
+
+Two kinds of cell:
+
+* ``modes=None`` (`make demo`): train, then one ``eval.py`` call with ``eval_overrides``; done when
+  ``run.json`` says complete and ``eval/eval_results.json`` exists.
+* ``modes=[...]`` (experiments/grid.py): record the demos if ``demos`` lacks some, train, evaluate
+  ``checkpoint`` on ``episodes`` seeds in every execution mode (kept as ``eval/eval_results_<tag>.json``;
+  ``eval/eval_results.json`` is the first mode's), then copy the small outputs (`RESULT_FILES`) to
+  ``<results>/<cell>/``. Done when that holds a valid file of every mode, of this cell, of at least
+  ``episodes`` episodes (the layout experiments/learn.py writes too). A trained run missing some modes
+  only evaluates those. ``<results>/<cell>/`` always describes one training run: when the run here is a
+  different one (run.json's start time and host differ), it is evaluated in every mode and replaces it.
 """
 
 from __future__ import annotations
 
+import fcntl
+import json
+import os
+import shlex
+import shutil
 import subprocess
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
-from act_iace.evaluation.runs import load_run
+from act_iace.evaluation.runs import load_run, parse_eval_results, results_name
+from act_iace.user_errors import UserError
 
-ACTIONS = ("skip", "eval", "resume", "train")
+ACTIONS = ("skip", "export", "eval", "resume", "train")
+RECORD, TRAIN, EVAL = "record.py", "train.py", "eval.py"  # the entry points a cell runs
+# the small outputs a results directory keeps (DESIGN: results are data in the repository; never weights)
+RESULT_FILES = ("run.json", "config.yaml", "split.json", "norm_stats.json", "metrics.jsonl", "learn.json",
+                "learn.png", "eval/eval_results.json", "eval/eval_results_*.json")  # fmt: skip
+EXECUTION_MODES = ("chunk", "ensemble")  # eval.py's `mode` (act_iace.evaluation.rollout.MODES)
+
+
+def mode_tag(mode: str, chunk_steps: int | None) -> str:
+    """The name an execution mode's results are kept under: ``chunk25``, ``chunk``, ``ensemble``."""
+    return f"{mode}{chunk_steps}" if mode == "chunk" and chunk_steps else mode
+
+
+def export_results(run: Path, dest: Path) -> list[Path]:
+    """Copy the run's small outputs (RESULT_FILES) to `dest`, keeping their relative paths."""
+    copied = []
+    for pattern in RESULT_FILES:
+        for src in sorted(run.glob(pattern)):
+            target = dest / src.relative_to(run)
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(src, target)
+            copied.append(target)
+    return copied
+
+
+@dataclass(frozen=True)
+class EvalMode:
+    """One execution mode of eval.py: ``chunk`` with a new chunk every `chunk_steps`, or ``ensemble``."""
+
+    mode: str
+    chunk_steps: int | None = None
+
+    @classmethod
+    def parse(cls, text: str) -> EvalMode:
+        """``chunk:25`` | ``chunk`` (whole chunks) | ``ensemble`` (the eval profile's k)."""
+        name, _, steps = str(text).strip().partition(":")
+        if name not in EXECUTION_MODES or (steps and name != "chunk"):
+            raise UserError(f"eval_modes: {text!r} is not chunk[:steps] or ensemble")
+        try:
+            chunk_steps = int(steps) if steps else None
+        except ValueError:
+            raise UserError(f"eval_modes: {text!r}: chunk steps must be an integer") from None
+        if chunk_steps is not None and chunk_steps < 1:
+            raise UserError(f"eval_modes: {text!r}: chunk steps must be >= 1")
+        return cls(name, chunk_steps)
+
+    @property
+    def tag(self) -> str:
+        return mode_tag(self.mode, self.chunk_steps)
+
+    def overrides(self) -> list[str]:
+        if self.mode == "chunk":
+            return ["mode=chunk", f"chunk_steps={self.chunk_steps or 'null'}"]
+        return ["mode=ensemble"]
+
+    def matches(self, doc: dict[str, Any]) -> bool:
+        """Whether an eval_results.json document was executed in this mode."""
+        ex = doc.get("execution") or {}
+        if ex.get("mode") != self.mode:
+            return False
+        return self.mode != "chunk" or ex.get("chunk_steps") == self.chunk_steps
+
+
+@dataclass(frozen=True)
+class Demos:
+    """The scripted demonstrations a cell trains on: `episodes` of them in `directory` (record.py)."""
+
+    directory: Path  # as record.py and train.py are given it: relative to `root`, where they run
+    episodes: int
+    record_args: tuple[str, ...] = ()  # extra record.py overrides, e.g. image_size=[240,320]
+    root: Path = Path(".")
+
+    def missing(self) -> int:
+        from sim_envs.recorder import episode_path  # the file name record.py writes (imports MuJoCo)
+
+        return sum(not episode_path(self.root / self.directory, i).is_file() for i in range(self.episodes))
 
 
 @dataclass
@@ -26,49 +120,302 @@ class Cell:
     outputs: Path
     train_overrides: list[str] = field(default_factory=list)  # e.g. ["train=cpu"]
     eval_overrides: list[str] = field(default_factory=list)  # e.g. ["eval=quick"]
+    modes: list[EvalMode] | None = None  # None: one eval.py call with eval_overrides (make demo)
+    episodes: int = 50  # evaluation episodes per mode (modes only)
+    checkpoint: str = "last"  # what each mode evaluates (modes only)
+    results: Path | None = None  # export to <results>/<name> (modes only)
+    demos: Demos | None = None  # record these first when some are missing; train on them
+    commit: bool = False  # git-commit <results>/<name> once it is complete
+
+    @property
+    def name(self) -> str:
+        return f"{self.model}_{self.task}_s{self.seed}"
 
     @property
     def run_dir(self) -> Path:
-        return self.outputs / f"{self.model}_{self.task}_s{self.seed}"
+        return self.outputs / self.name
+
+    @property
+    def results_dir(self) -> Path | None:
+        return None if self.results is None else self.results / self.name
 
 
-def plan(cell: Cell) -> str:
-    """What the cell still needs: skip (trained and evaluated), eval, resume (a started run), train."""
+@dataclass
+class Plan:
+    action: str  # one of ACTIONS
+    record: bool = False  # record the missing demos first
+    evaluate: list[EvalMode] = field(default_factory=list)  # modes to evaluate (grid cells)
+    replace: bool = False  # the results directory holds another training run: clear it before export
+    note: str = ""
+
+
+def _read_json(path: Path) -> dict[str, Any] | None:
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    return data if isinstance(data, dict) else None
+
+
+def evaluated(directory: Path | None, cell: Cell) -> list[str]:
+    """Tags of the cell's modes with a valid results file in `directory`: this cell's model, task and
+    seed, the checkpoint asked for, executed in that mode, at least `cell.episodes` episodes."""
+    if directory is None or cell.modes is None:
+        return []
+    done = []
+    for m in cell.modes:
+        path = directory / results_name(m.tag)
+        doc = _read_json(path)
+        try:
+            r = parse_eval_results(doc, str(path)) if doc is not None else None
+        except ValueError:
+            r = None
+        if r is None or (r.model, r.task, r.seed) != (cell.model, cell.task, cell.seed):
+            continue
+        if r.episodes >= cell.episodes and r.checkpoint == cell.checkpoint and m.matches(doc):
+            done.append(m.tag)
+    return done
+
+
+def same_training(a: Path, b: Path | None) -> bool:
+    """Whether two directories' run.json describe the same training run (start time and host)."""
+    ra, rb = _read_json(a / "run.json"), None if b is None else _read_json(b / "run.json")
+    if ra is None or rb is None or ra.get("started") is None:
+        return False
+    return (ra.get("started"), ra.get("host")) == (rb.get("started"), rb.get("host"))
+
+
+def override_conflicts(config: dict[str, Any], overrides: Sequence[str]) -> list[str]:
+    """The `key=value` overrides whose key the resolved `config` holds with another value (group choices
+    such as ``train=cpu`` and ``+``/``~`` overrides are not checked)."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    parser = OverridesParser.create()
+    conflicts = []
+    for text in overrides:
+        ov = parser.parse_override(text)
+        if ov.is_add() or ov.is_delete() or ov.is_sweep_override():
+            continue
+        node: Any = config
+        for part in ov.key_or_group.split("."):
+            node = node.get(part, KeyError) if isinstance(node, dict) else KeyError
+        if node is KeyError or isinstance(node, dict):
+            continue
+        want = ov.value()
+        if (list(node) if isinstance(node, tuple) else node) != want:
+            conflicts.append(f"{ov.key_or_group}={node!r} (asked: {text})")
+    return conflicts
+
+
+def check_variant(cell: Cell, directory: Path) -> None:
+    """Refuse a directory trained with other values of the cell's train overrides (e.g. a capacity-matched
+    variant run with the default cells' outputs or results): its results are not this cell's."""
+    import yaml
+
+    path = directory / "config.yaml"
+    if not path.is_file():
+        return
+    config = yaml.safe_load(path.read_text()) or {}
+    conflicts = override_conflicts(config, cell.train_overrides)
+    if conflicts:
+        raise UserError(
+            f"grid {cell.name}: {path} has {'; '.join(conflicts)}; give this variant its own outputs= and "
+            "results= directories"
+        )
+
+
+def plan(cell: Cell) -> Plan:
+    """What the cell still needs (see the module docstring)."""
+    if cell.modes is None:
+        return _plan_single(cell)
+    res_dir = cell.results_dir
+    for directory in (res_dir, cell.run_dir):
+        if directory is not None:
+            check_variant(cell, directory)
+    tags = [m.tag for m in cell.modes]
+    in_results = evaluated(res_dir, cell)
+    if res_dir is not None and set(tags) <= set(in_results):
+        return Plan("skip", note=f"{res_dir} has {', '.join(tags)}")
+    run = _read_json(cell.run_dir / "run.json")
+    same = same_training(cell.run_dir, res_dir)
+    replace = res_dir is not None and res_dir.is_dir() and not same  # never mix two trainings' results
+    if run is None or run.get("status") != "complete":
+        record = cell.demos is not None and cell.demos.missing() > 0
+        action = "train" if run is None else "resume"
+        return Plan(action, record=record, evaluate=list(cell.modes), replace=replace)
+    usable = set(evaluated(cell.run_dir, cell)) | (set(in_results) if same else set())
+    todo = [m for m in cell.modes if m.tag not in usable]
+    if not todo:
+        return Plan("export" if res_dir is not None else "skip", replace=replace)
+    if not (cell.run_dir / "checkpoints" / cell.checkpoint).is_dir():
+        raise UserError(
+            f"grid {cell.name}: {cell.run_dir} is trained but has no checkpoints/{cell.checkpoint} to "
+            f"evaluate {', '.join(m.tag for m in todo)}; remove the run directory to train the cell again"
+        )
+    return Plan("eval", evaluate=todo, replace=replace)
+
+
+def _plan_single(cell: Cell) -> Plan:
+    """`make demo`'s cell: skip (trained and evaluated), eval, resume (a started run), train."""
     if not (cell.run_dir / "run.json").is_file():
-        return "train"
+        return Plan("train", record=cell.demos is not None and cell.demos.missing() > 0)
     rec = load_run(cell.run_dir)
     if rec.complete:
-        return "skip"
+        return Plan("skip")
     if rec.status == "complete":
-        return "eval"
-    return "resume"  # running (killed) or failed: continue from checkpoints/last
+        return Plan("eval")
+    return Plan("resume")  # running (killed) or failed: continue from checkpoints/last
 
 
-def commands(cell: Cell, action: str, python: str = sys.executable) -> list[list[str]]:
-    """The subprocess command lines for ``action`` (run from the repository root)."""
-    if action not in ACTIONS:
-        raise ValueError(f"grid: unknown action {action!r}; known: {', '.join(ACTIONS)}")
+def commands(cell: Cell, todo: str | Plan, python: str = sys.executable) -> list[list[str]]:
+    """The subprocess command lines of a plan (or of an action, for every mode), run from the repo root."""
+    p = todo if isinstance(todo, Plan) else Plan(todo, evaluate=list(cell.modes or []))
+    if p.action not in ACTIONS:
+        raise ValueError(f"grid: unknown action {p.action!r}; known: {', '.join(ACTIONS)}")
     run_dir = str(cell.run_dir)
-    train = [python, "train.py", f"model={cell.model}", f"task={cell.task}", f"seed={cell.seed}"]
-    train += [*cell.train_overrides, f"hydra.run.dir={run_dir}"]
-    evaluate = [python, "eval.py", f"run_dir={run_dir}", *cell.eval_overrides]
-    return {
-        "skip": [],
-        "eval": [evaluate],
-        "resume": [[*train, f"resume={run_dir}"], evaluate],
-        "train": [train, evaluate],
-    }[action]
+    cmds = []
+    if p.record and cell.demos is not None:
+        d = cell.demos
+        cmds.append([python, RECORD, f"task={cell.task}", f"num_episodes={d.episodes}",
+                     f"out_dir={d.directory}", *d.record_args])  # fmt: skip
+    train = [python, TRAIN, f"model={cell.model}", f"task={cell.task}", f"seed={cell.seed}"]
+    train += cell.train_overrides
+    if cell.demos is not None:
+        train.append(f"task.dataset_dir={cell.demos.directory}")
+    train.append(f"hydra.run.dir={run_dir}")
+    if p.action == "train":
+        cmds.append(train)
+    elif p.action == "resume":
+        cmds.append([*train, f"resume={run_dir}"])
+    if p.action in ("skip", "export"):
+        return cmds
+    if cell.modes is None:
+        return [*cmds, [python, EVAL, f"run_dir={run_dir}", *cell.eval_overrides]]
+    for m in p.evaluate:
+        head = [
+            python,
+            EVAL,
+            f"run_dir={run_dir}",
+            f"checkpoint={cell.checkpoint}",
+            f"episodes={cell.episodes}",
+        ]
+        cmds.append([*head, *m.overrides(), "fresh=true", *cell.eval_overrides])
+    return cmds
 
 
-def run_cell(cell: Cell, repo_root: Path, dry_run: bool = False, log=print) -> str:
+def keep_mode(run_dir: Path, mode: EvalMode) -> Path:
+    """After eval.py in `mode`: keep its eval_results.json as eval_results_<tag>.json (eval.py overwrites
+    eval_results.json and episodes.jsonl on every call)."""
+    src, kept = run_dir / results_name(), run_dir / results_name(mode.tag)
+    doc = _read_json(src)
+    if doc is None or not mode.matches(doc):
+        found = None if doc is None else doc.get("execution")
+        raise UserError(f"{src}: not the results of a {mode.tag} evaluation (execution: {found})")
+    shutil.copyfile(src, kept)
+    return kept
+
+
+def set_primary(directory: Path, cell: Cell) -> None:
+    """eval/eval_results.json := the first mode's results (what the table reads without --mode)."""
+    primary = directory / results_name(cell.modes[0].tag)
+    if primary.is_file():
+        shutil.copyfile(primary, directory / results_name())
+
+
+def export(cell: Cell, replace: bool) -> list[Path]:
+    """Copy the run's small outputs to the results directory; `replace` first removes what an earlier,
+    different training run left there."""
+    dest = cell.results_dir
+    assert dest is not None
+    if replace:
+        for pattern in RESULT_FILES:
+            for old in dest.glob(pattern):
+                old.unlink()
+    copied = export_results(cell.run_dir, dest)
+    set_primary(dest, cell)
+    return copied
+
+
+def commit_results(cell: Cell, repo_root: Path, log: Callable[[str], None] = print) -> bool:
+    """git-commit the cell's results directory alone (``git commit -- <path>``); False when unchanged."""
+    assert cell.results_dir is not None
+    try:
+        rel = cell.results_dir.resolve().relative_to(repo_root.resolve())
+    except ValueError:
+        raise UserError(
+            f"commit=true: results {cell.results} is outside the repository {repo_root}"
+        ) from None
+    git = ["git", "-C", str(repo_root)]
+    status = subprocess.run([*git, "status", "--porcelain", "--", str(rel)], check=True, capture_output=True,
+                            text=True).stdout  # fmt: skip
+    if not status.strip():
+        return False
+    tags = ", ".join(m.tag for m in cell.modes or [])
+    subprocess.run([*git, "add", "--", str(rel)], check=True)
+    subprocess.run([*git, "commit", "-q", "-m", f"results: {rel} ({tags})", "--", str(rel)], check=True)
+    log(f"  committed {rel}")
+    return True
+
+
+class _DemoLock:
+    """An exclusive flock on `<demos>.lock`, so that two cells of one task (a parallel launcher) do not
+    record into the same directory at once; the second finds the episodes recorded when it gets it."""
+
+    def __init__(self, directory: Path) -> None:
+        self.path = directory.with_name(directory.name + ".lock")
+
+    def __enter__(self) -> _DemoLock:
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        fcntl.flock(self.fd, fcntl.LOCK_EX)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        os.close(self.fd)  # releases the lock
+
+
+def describe(cell: Cell, p: Plan) -> str:
+    parts = [p.note] if p.note else []
+    if p.record and cell.demos is not None:
+        parts.append(
+            f"record {cell.demos.missing()} of {cell.demos.episodes} demos into {cell.demos.directory}"
+        )
+    if p.evaluate:
+        parts.append(f"evaluate {', '.join(m.tag for m in p.evaluate)} on {cell.episodes} episodes")
+    if p.action in ("export", "eval", "resume", "train") and cell.results_dir is not None:
+        parts.append(f"{'replace' if p.replace else 'export to'} {cell.results_dir}")
+    detail = f" ({'; '.join(parts)})" if parts else f" ({cell.run_dir})"
+    return f"grid {cell.model}/{cell.task}/s{cell.seed}: {p.action}{detail}"
+
+
+def run_cell(cell: Cell, repo_root: Path, dry_run: bool = False, log: Callable[[str], None] = print) -> str:
     """Plan and run one cell; returns the action taken. A failing step raises CalledProcessError."""
-    action = plan(cell)
-    log(f"grid {cell.model}/{cell.task}/s{cell.seed}: {action} ({cell.run_dir})")
-    for cmd in commands(cell, action):
-        log("  $ " + " ".join(cmd))
-        if not dry_run:
-            subprocess.run(cmd, cwd=repo_root, check=True)
-    return action
+    p = plan(cell)
+    log(describe(cell, p))
+    cmds = commands(cell, p)
+    modes = iter(p.evaluate)
+    for cmd in cmds:
+        log("  $ " + shlex.join(cmd))
+        if dry_run:
+            continue
+        if cmd[1] == RECORD:
+            with _DemoLock(cell.demos.root / cell.demos.directory):
+                if cell.demos.missing():  # another cell may have recorded them meanwhile
+                    subprocess.run(cmd, cwd=repo_root, check=True)
+            continue
+        subprocess.run(cmd, cwd=repo_root, check=True)
+        if cmd[1] == EVAL and cell.modes is not None:
+            keep_mode(cell.run_dir, next(modes))
+    if dry_run or cell.modes is None:
+        return p.action
+    if p.action != "skip":
+        set_primary(cell.run_dir, cell)
+        if cell.results_dir is not None:
+            export(cell, p.replace)
+            log(f"  exported to {cell.results_dir}")
+    if cell.commit and cell.results_dir is not None:
+        commit_results(cell, repo_root, log)
+    return p.action
 
 
 def parse_list(value: str | Sequence[str]) -> list[str]:

@@ -29,6 +29,8 @@ import sys
 import time
 from pathlib import Path
 
+from cells import export_results, mode_tag  # experiments/cells.py (this folder): one definition
+
 from act_iace.atomic import atomic_write_json
 from act_iace.evaluation.rollout import EvalSettings, success_rate
 from act_iace.evaluation.stats import wilson_interval
@@ -36,21 +38,6 @@ from act_iace.training.trainer import SNAPSHOT_FILE
 from act_iace.user_errors import UserError, run_main
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
-# the small outputs a results directory keeps (DESIGN: results are data in the repository; never weights)
-RESULT_FILES = ("run.json", "config.yaml", "split.json", "norm_stats.json", "metrics.jsonl", "learn.json",
-                "learn.png", "eval/eval_results.json", "eval/eval_results_*.json")  # fmt: skip
-
-
-def export_results(run: Path, dest: Path) -> list[Path]:
-    """Copy the run's small outputs (RESULT_FILES) to `dest`, keeping their relative paths."""
-    copied = []
-    for pattern in RESULT_FILES:
-        for src in sorted(run.glob(pattern)):
-            target = dest / src.relative_to(run)
-            target.parent.mkdir(parents=True, exist_ok=True)
-            shutil.copyfile(src, target)
-            copied.append(target)
-    return copied
 
 
 def parse_modes(text: str) -> list[tuple[str, int | None, int | None]]:
@@ -63,16 +50,14 @@ def parse_modes(text: str) -> list[tuple[str, int | None, int | None]]:
         spec, _, episodes = item.partition("@")
         name, _, steps = spec.partition(":")
         if name not in ("chunk", "ensemble"):
-            raise UserError(f"--final-modes: unknown mode {name!r} (chunk[:N][@episodes], ensemble[@episodes])")
+            raise UserError(
+                f"--final-modes: unknown mode {name!r} (chunk[:N][@episodes], ensemble[@episodes])"
+            )
         try:
             modes.append((name, int(steps) if steps else None, int(episodes) if episodes else None))
         except ValueError:
             raise UserError(f"--final-modes: {item!r} is not mode[:chunk_steps][@episodes]") from None
     return modes
-
-
-def mode_tag(mode: str, chunk_steps: int | None) -> str:
-    return f"{mode}{chunk_steps}" if mode == "chunk" and chunk_steps else mode
 
 
 def train(args: argparse.Namespace, overrides: list[str]) -> float:

@@ -1,25 +1,37 @@
-# The ablation grid: `python experiments/grid.py -m` trains and evaluates every model x task x seed
-# below (Hydra's basic sweeper expands hydra.sweeper.params), skipping cells that are complete.
+# The comparison grid (issue #15): `python experiments/grid.py -m` records the demos a task lacks, trains
+# every model x task x seed below with one training profile, evaluates each cell's `checkpoint` in every
+# execution mode of `eval_modes`, and copies its small outputs to <results>/<model>_<task>_s<seed>/
+# (committed, so the table rebuilds from a clean clone). Cells already there are skipped, on any machine.
+#   what would run:        python experiments/grid.py -m dry_run=true
+#   a subset:              python experiments/grid.py -m model=act,iace_split task=lift_board seed=0
 #   locally, 2 at a time:  python experiments/grid.py -m hydra/launcher=joblib hydra.launcher.n_jobs=2
 #   on SLURM:              python experiments/grid.py -m hydra/launcher=submitit_slurm hydra.launcher.partition=<p>
-#   a subset:              python experiments/grid.py -m model=act,iace_split task=lift_board seed=0
-#   what would run:        python experiments/grid.py -m dry_run=true
+#   the tables:            python -m act_iace.evaluation.table results/cpu [--mode ensemble]
+#                          python -m act_iace.evaluation.paired results/cpu [--mode ensemble]
 model: act
-task: fold_towel
+task: lift_board
 seed: 0
-train: cpu          # conf/train/<profile> for train.py
-eval: default       # conf/eval/<profile> for eval.py
-outputs: outputs/grid
-train_overrides: []  # extra train.py overrides, e.g. ["train.max_steps=2000"]
-eval_overrides: []   # extra eval.py overrides, e.g. ["episodes=10"]
+train: cpu           # conf/train/<profile> for train.py, the same for every cell
+eval: default        # conf/eval/<profile> for eval.py (workers, videos, k of the ensemble mode)
+eval_modes: [chunk:25, ensemble]  # chunk[:steps] | ensemble; the first is eval/eval_results.json
+episodes: 50         # evaluation episodes per mode (seeds from 100000; a result with more is kept)
+checkpoint: last     # what each mode evaluates
+outputs: outputs/grid    # run directories (checkpoints stay here, git-ignored)
+results: results/cpu     # small outputs per cell; null: keep them in the run directory only
+data: data               # demos of a task go to <data>/<task> (the task YAMLs' dataset_dir)
+demos: 50                # scripted demonstrations per task, recorded when missing
+record_args: ["image_size=[240,320]", "cameras=[cam_high,cam_left_wrist,cam_right_wrist]", "workers=2"]
+train_overrides: []  # extra train.py overrides, e.g. ["model.local_enc_layers=1"] (a variant: own results)
+eval_overrides: []   # extra eval.py overrides, e.g. ["workers=1"]
+commit: false        # git-commit each finished cell's results directory (that path only)
 dry_run: false
 
 hydra:
   sweeper:
-    params:
-      model: act,iace_single,iace_split,noiace_single,noiace_split
-      task: fold_towel,handover_bag,hit_hammer,handover_can,open_lid,open_toolbox,lift_place_towel,lift_board
+    params:  # Hydra's basic sweeper varies the first key slowest: every cell of seed 0 runs first
       seed: 0,1,2
+      task: lift_board,handover_can,transfer_cube
+      model: act,iace_single,iace_split,noiace_single,noiace_split
   run:
     dir: ${outputs}/.grid/${model}_${task}_s${seed}
   sweep:

@@ -1,28 +1,76 @@
-"""experiments/grid.py composes and plans the whole grid (dry run: nothing is trained)."""
+"""experiments/grid.py composes and plans the grid (dry run: nothing is recorded, trained or evaluated)."""
 
+import json
+import re
 import subprocess
 import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
+PLAN = re.compile(r"^grid (\w+)/(\w+)/s(\d+): (\w+)", re.M)
 
 
 def _grid(*args: str, cwd: Path) -> subprocess.CompletedProcess:
     cmd = [sys.executable, str(ROOT / "experiments" / "grid.py"), *args]
-    return subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=300)
+    return subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=900)
 
 
-def test_full_grid_dry_run_plans_every_cell(tmp_path, make_run):
-    out = tmp_path / "grid"
-    done = make_run(out, "act", "lift_board", 0, {"grasp": 1, "lift": 1}, name="x")
-    done.rename(out / "act_lift_board_s0")
-    r = _grid("-m", "dry_run=true", f"outputs={out}", "task=lift_board,open_lid", "seed=0", cwd=tmp_path)
+def _done(results: Path, model: str, task: str, seed: int) -> None:
+    """A finished cell in the results layout: both execution modes, 50 episodes each."""
+    d = results / f"{model}_{task}_s{seed}"
+    (d / "eval").mkdir(parents=True)
+    (d / "run.json").write_text(
+        json.dumps({"model": model, "task": task, "seed": seed, "status": "complete"})
+    )
+    for tag, ex in (("chunk25", {"mode": "chunk", "chunk_steps": 25}), ("ensemble", {"mode": "ensemble"})):
+        doc = {"model": model, "task": task, "seed": seed, "checkpoint": "last", "episodes": 50,
+               "stages": ["lift"], "stage_successes": {"lift": 1}, "successes": 1,
+               "execution": ex}  # fmt: skip
+        (d / "eval" / f"eval_results_{tag}.json").write_text(json.dumps(doc))
+
+
+def test_dry_run_plans_seed_major_with_both_execution_modes(tmp_path):
+    results, data = tmp_path / "results", tmp_path / "data"
+    _done(results, "act", "lift_board", 0)
+    # on the command line model comes first: the order is grid.yaml's (seed, task, model), seed slowest
+    r = _grid("-m", "dry_run=true", f"outputs={tmp_path / 'out'}", f"results={results}", f"data={data}",
+              "model=act,iace_split", "task=lift_board,transfer_cube", "seed=0,1", cwd=tmp_path)  # fmt: skip
     assert r.returncode == 0, r.stderr[-2000:]
-    plans = [line for line in r.stdout.splitlines() if line.startswith("grid ")]
-    assert len(plans) == 5 * 2  # every model x task (the default models come from hydra.sweeper.params)
-    assert "grid act/lift_board/s0: skip" in r.stdout
-    assert "grid iace_split/open_lid/s0: train" in r.stdout
-    assert not (out / "iace_split_open_lid_s0").exists()
+    plans = PLAN.findall(r.stdout)
+    assert len(plans) == 2 * 2 * 2
+    assert [int(s) for _, _, s, _ in plans] == [0, 0, 0, 0, 1, 1, 1, 1]
+    cells = [(m, t) for m, t, _, _ in plans[:4]]
+    assert cells == [("act", "lift_board"), ("iace_split", "lift_board"), ("act", "transfer_cube"),
+                     ("iace_split", "transfer_cube")]  # fmt: skip
+    assert plans[0] == ("act", "lift_board", "0", "skip")
+    assert all(a == "train" for *_, a in plans[1:])
+    cell = r.stdout[
+        r.stdout.index("grid iace_split/lift_board/s0") : r.stdout.index("grid act/transfer_cube/s0")
+    ]
+    assert f"record.py task=lift_board num_episodes=50 out_dir={data / 'lift_board'}" in cell
+    assert "train=cpu" in cell and f"task.dataset_dir={data / 'lift_board'}" in cell
+    assert "checkpoint=last episodes=50 mode=chunk chunk_steps=25 fresh=true" in cell
+    assert "checkpoint=last episodes=50 mode=ensemble fresh=true" in cell
+    assert f"export to {results / 'iace_split_lift_board_s0'}" in cell
+    assert not (tmp_path / "out" / "iace_split_lift_board_s0").exists() and not data.exists()
+
+
+def test_capacity_matched_variant_has_its_own_directories(tmp_path):
+    r = _grid("-m", "--config-name", "grid_capmatch", "dry_run=true", f"data={tmp_path / 'data'}", "seed=0",
+              "task=lift_board", cwd=tmp_path)  # fmt: skip
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert [m for m, *_ in PLAN.findall(r.stdout)] == ["iace_single", "iace_split"]
+    assert "train=cpu model.local_enc_layers=1" in r.stdout
+    # relative directories are the launch directory's
+    assert f"export to {tmp_path / 'results' / 'cpu-capmatch' / 'iace_split_lift_board_s0'})" in r.stdout
+    assert f"hydra.run.dir={tmp_path / 'outputs' / 'grid-capmatch' / 'iace_split_lift_board_s0'}" in r.stdout
+
+
+def test_bad_grid_values_are_one_line_errors(tmp_path):
+    r = _grid("eval_modes=[chunk:25,chunky]", "dry_run=true", cwd=tmp_path)
+    assert r.returncode == 2 and r.stderr.strip().splitlines()[-1].startswith(
+        "experiments/grid.py: error: eval_modes"
+    )
 
 
 def test_launchers_compose(tmp_path):

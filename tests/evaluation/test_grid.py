@@ -1,23 +1,44 @@
 import json
+import subprocess
+from pathlib import Path
 
-from experiments.cells import Cell, commands, parse_list, plan, run_cell
+import pytest
+
+from act_iace.user_errors import UserError
+from experiments import cells
+from experiments.cells import (
+    RESULT_FILES,
+    Cell,
+    Demos,
+    EvalMode,
+    commands,
+    export,
+    override_conflicts,
+    parse_list,
+    plan,
+    run_cell,
+)
+
+MODES = [EvalMode("chunk", 25), EvalMode("ensemble")]
+EXECUTION = {"chunk25": {"mode": "chunk", "chunk_steps": 25}, "ensemble": {"mode": "ensemble", "k": 0.01}}
+RUN = {"model": "act", "task": "lift_board", "seed": 0, "status": "complete", "started": "t0", "host": "h"}
 
 
 def test_plan_follows_run_state(tmp_path, make_run):
     cell = Cell("act", "lift_board", 0, tmp_path)
-    assert plan(cell) == "train"
+    assert plan(cell).action == "train"
     run = make_run(tmp_path, "act", "lift_board", 0, None, status="running", name="x")
     (cell.run_dir).parent.mkdir(parents=True, exist_ok=True)
     run.rename(cell.run_dir)
-    assert plan(cell) == "resume"
+    assert plan(cell).action == "resume"
     (cell.run_dir / "run.json").write_text(json.dumps({"model": "act", "task": "lift_board", "seed": 0,
                                                        "status": "complete"}))  # fmt: skip
-    assert plan(cell) == "eval"
+    assert plan(cell).action == "eval"
     (cell.run_dir / "eval").mkdir()
     res = {"model": "act", "task": "lift_board", "seed": 0, "episodes": 2, "stages": ["grasp", "lift"],
            "stage_successes": {"grasp": 1, "lift": 0}, "successes": 0}  # fmt: skip
     (cell.run_dir / "eval" / "eval_results.json").write_text(json.dumps(res))
-    assert plan(cell) == "skip"
+    assert plan(cell).action == "skip"
     logged = []
     assert run_cell(cell, tmp_path, log=logged.append) == "skip" and len(logged) == 1
 
@@ -32,3 +53,218 @@ def test_commands(tmp_path):
     assert commands(cell, "resume", python="py")[0][-1] == f"resume={rd}"
     assert commands(cell, "eval", python="py") == [ev] and commands(cell, "skip") == []
     assert parse_list("a, b,") == ["a", "b"] and parse_list(["x"]) == ["x"]
+
+
+# ---- grid cells: several execution modes, a results directory ---------------------------------------
+
+
+def results_doc(
+    tag: str, episodes: int = 2, checkpoint: str = "last", seed: int = 0, model: str = "act"
+) -> dict:
+    return {"model": model, "task": "lift_board", "kind": "sync", "seed": seed, "checkpoint": checkpoint,
+            "episodes": episodes, "stages": ["grasp", "lift"], "stage_successes": {"grasp": 1, "lift": 1},
+            "successes": 1, "eval_seeds": list(range(100000, 100000 + episodes)),
+            "per_episode_success": [1] + [0] * (episodes - 1), "execution": EXECUTION[tag]}  # fmt: skip
+
+
+def write_cell_dir(directory, tags=(), run=RUN, **doc) -> None:
+    (directory / "eval").mkdir(parents=True, exist_ok=True)
+    (directory / "run.json").write_text(json.dumps(run))
+    (directory / "config.yaml").write_text("model:\n  name: act\n  local_enc_layers: 2\n")
+    for tag in tags:
+        (directory / "eval" / f"eval_results_{tag}.json").write_text(json.dumps(results_doc(tag, **doc)))
+
+
+def grid_cell(tmp_path, **kw) -> Cell:
+    defaults = dict(train_overrides=["train=cpu"], eval_overrides=["eval=default"], modes=MODES, episodes=2,
+                    results=tmp_path / "results")  # fmt: skip
+    return Cell("act", "lift_board", 0, tmp_path / "outputs", **{**defaults, **kw})
+
+
+def test_results_with_every_mode_are_skipped_whatever_the_run_directory(tmp_path):
+    cell = grid_cell(tmp_path)
+    # as experiments/learn.py leaves it: more episodes than asked for, no run directory on this machine
+    write_cell_dir(cell.results_dir, ["chunk25"], episodes=4)
+    write_cell_dir(cell.results_dir, ["ensemble"], episodes=2)
+    p = plan(cell)
+    assert p.action == "skip" and "chunk25, ensemble" in p.note and commands(cell, p) == []
+
+
+@pytest.mark.parametrize(
+    "spoil",
+    [
+        dict(episodes=1),  # fewer episodes than asked for
+        dict(checkpoint="best"),  # another checkpoint
+        dict(seed=1),  # another cell's results
+    ],
+)
+def test_results_that_do_not_answer_the_cell_do_not_count(tmp_path, spoil):
+    cell = grid_cell(tmp_path)
+    write_cell_dir(cell.results_dir, ["chunk25"])
+    write_cell_dir(cell.results_dir, ["ensemble"], **spoil)
+    assert plan(cell).action == "train"
+
+
+def test_a_missing_mode_of_a_trained_run_is_the_only_one_evaluated(tmp_path):
+    cell = grid_cell(tmp_path)
+    write_cell_dir(cell.results_dir, ["chunk25"])
+    write_cell_dir(cell.run_dir, ["chunk25"])
+    (cell.run_dir / "checkpoints" / "last").mkdir(parents=True)
+    p = plan(cell)
+    assert p.action == "eval" and [m.tag for m in p.evaluate] == ["ensemble"] and not p.replace
+    (ev,) = commands(cell, p, python="py")
+    assert ev == ["py", "eval.py", f"run_dir={cell.run_dir}", "checkpoint=last", "episodes=2",
+                  "mode=ensemble", "fresh=true", "eval=default"]  # fmt: skip
+    # a results directory from another training run (another machine) is not mixed with this one
+    write_cell_dir(cell.results_dir, ["chunk25"], run={**RUN, "started": "t1"})
+    (cell.run_dir / "eval" / "eval_results_chunk25.json").unlink()
+    p = plan(cell)
+    assert [m.tag for m in p.evaluate] == ["chunk25", "ensemble"] and p.replace
+    # everything evaluated here, not yet exported
+    for tag in ("chunk25", "ensemble"):
+        (cell.run_dir / "eval" / f"eval_results_{tag}.json").write_text(json.dumps(results_doc(tag)))
+    assert plan(cell).action == "export"
+
+
+def test_trained_run_without_its_checkpoint_is_an_error(tmp_path):
+    cell = grid_cell(tmp_path)
+    write_cell_dir(cell.run_dir)
+    with pytest.raises(UserError, match="no checkpoints/last"):
+        plan(cell)
+
+
+def test_started_run_resumes_and_evaluates_every_mode(tmp_path):
+    cell = grid_cell(tmp_path)
+    write_cell_dir(cell.run_dir, run={**RUN, "status": "running"})
+    p = plan(cell)
+    assert p.action == "resume" and [m.tag for m in p.evaluate] == ["chunk25", "ensemble"]
+    train, chunk, ens = commands(cell, p, python="py")
+    assert train[-1] == f"resume={cell.run_dir}" and "train=cpu" in train
+    assert chunk[5:8] == ["mode=chunk", "chunk_steps=25", "fresh=true"] and "mode=ensemble" in ens
+
+
+def test_demos_are_recorded_only_when_some_are_missing(tmp_path):
+    data = tmp_path / "data" / "lift_board"
+    data.mkdir(parents=True)
+    (data / "episode_0.hdf5").write_bytes(b"")
+    cell = grid_cell(tmp_path, demos=Demos(data, 2, ("workers=1",)))
+    p = plan(cell)
+    assert p.action == "train" and p.record
+    record, train, *_ = commands(cell, p, python="py")
+    assert record == ["py", "record.py", "task=lift_board", "num_episodes=2", f"out_dir={data}", "workers=1"]
+    assert f"task.dataset_dir={data}" in train
+    (data / "episode_1.hdf5").write_bytes(b"")
+    p = plan(cell)
+    assert not p.record and commands(cell, p, python="py")[0][1] == "train.py"
+
+
+def test_a_variant_never_reuses_the_default_cells_results(tmp_path):
+    cell = grid_cell(tmp_path, train_overrides=["train=cpu", "model.local_enc_layers=1"])
+    write_cell_dir(cell.results_dir, ["chunk25", "ensemble"])  # config.yaml: local_enc_layers 2
+    with pytest.raises(UserError, match=r"model.local_enc_layers=2 \(asked: model.local_enc_layers=1\)"):
+        plan(cell)
+    config = {"model": {"name": "act", "local_enc_layers": 1}, "task": {"image_size": [96, 128]}}
+    assert (
+        override_conflicts(config, ["model.local_enc_layers=1", "task.image_size=[96,128]", "train=cpu"])
+        == []
+    )
+    assert override_conflicts(config, ["task.image_size=[48,64]", "+model.extra=1"]) == [
+        "task.image_size=[96, 128] (asked: task.image_size=[48,64])"
+    ]
+
+
+def test_export_copies_the_small_outputs_and_never_a_checkpoint(tmp_path):
+    cell = grid_cell(tmp_path)
+    run = cell.run_dir
+    write_cell_dir(run, ["chunk25", "ensemble"])
+    small = ["split.json", "norm_stats.json", "metrics.jsonl", "eval/eval_results.json"]
+    big = ["checkpoints/last/policy.safetensors", "checkpoints/best/policy.json", "tb/events.out",
+           "eval/episodes.jsonl", "eval/videos/episode_000_seed100000.mp4", ".hydra/config.yaml"]  # fmt: skip
+    for name in small + big:
+        (run / name).parent.mkdir(parents=True, exist_ok=True)
+        (run / name).write_text("{}")
+    stale = cell.results_dir / "eval" / "eval_results_chunk10.json"  # left by another training run
+    stale.parent.mkdir(parents=True)
+    stale.write_text("{}")
+    copied = export(cell, replace=True)
+    got = sorted(str(p.relative_to(cell.results_dir)) for p in cell.results_dir.rglob("*") if p.is_file())
+    assert got == sorted(["run.json", "config.yaml", *small, "eval/eval_results_chunk25.json",
+                          "eval/eval_results_ensemble.json"])  # fmt: skip
+    assert len(copied) == len(got)
+    # the primary is the first mode's, whatever the run directory's eval_results.json held
+    assert (
+        json.loads((cell.results_dir / "eval/eval_results.json").read_text())["execution"]["mode"] == "chunk"
+    )
+    assert "learn.json" in RESULT_FILES  # experiments/learn.py's cells keep their learning curve too
+
+
+def fake_steps(calls):
+    """subprocess.run for run_cell: train.py writes a complete run, eval.py the results of its mode."""
+    real = subprocess.run  # git runs for real
+
+    def run(cmd, cwd=None, check=False, **kw):
+        calls.append("git" if cmd[0] == "git" else cmd[1])
+        if cmd[1] == "train.py":
+            run_dir = next(a.split("=", 1)[1] for a in cmd if a.startswith("hydra.run.dir="))
+            write_cell_dir(Path(run_dir))
+            (Path(run_dir) / "checkpoints" / "last").mkdir(parents=True)
+        elif cmd[1] == "eval.py":
+            args = dict(a.split("=", 1) for a in cmd[2:])
+            tag = "ensemble" if args["mode"] == "ensemble" else f"chunk{args['chunk_steps']}"
+            out = Path(args["run_dir"]) / "eval" / "eval_results.json"
+            out.write_text(json.dumps(results_doc(tag, episodes=int(args["episodes"]))))
+        else:
+            return real(cmd, cwd=cwd, check=check, **kw)
+        return subprocess.CompletedProcess(cmd, 0)
+
+    return run
+
+
+def test_run_cell_trains_evaluates_each_mode_exports_and_commits_that_path_only(tmp_path, monkeypatch):
+    repo = tmp_path
+    git = ["git", "-C", str(repo)]
+    subprocess.run([*git, "init", "-q"], check=True)
+    subprocess.run([*git, "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-q", "--allow-empty", "-m",
+                    "root"], check=True)  # fmt: skip
+    monkeypatch.setenv("GIT_AUTHOR_NAME", "t")
+    monkeypatch.setenv("GIT_AUTHOR_EMAIL", "t@t")
+    monkeypatch.setenv("GIT_COMMITTER_NAME", "t")
+    monkeypatch.setenv("GIT_COMMITTER_EMAIL", "t@t")
+    (repo / "unrelated.txt").write_text("not ours to commit")
+    subprocess.run([*git, "add", "unrelated.txt"], check=True)  # staged, and must stay out of our commit
+    calls = []
+    monkeypatch.setattr(cells.subprocess, "run", fake_steps(calls))
+    cell = grid_cell(tmp_path, commit=True)
+    logged = []
+    assert run_cell(cell, repo, log=logged.append) == "train"
+    assert [c for c in calls if c.endswith(".py")] == ["train.py", "eval.py", "eval.py"]
+    kept = {
+        t: json.loads((cell.run_dir / f"eval/eval_results_{t}.json").read_text())
+        for t in ("chunk25", "ensemble")
+    }
+    assert (
+        kept["chunk25"]["execution"]["mode"] == "chunk"
+        and kept["ensemble"]["execution"]["mode"] == "ensemble"
+    )
+    primary = json.loads((cell.run_dir / "eval/eval_results.json").read_text())
+    assert primary["execution"] == EXECUTION["chunk25"]  # ensemble ran last; the primary is chunk25 again
+    assert (cell.results_dir / "eval/eval_results_ensemble.json").is_file()
+    show = [*git, "show", "--name-only", "--format=%s", "HEAD"]
+    log = subprocess.run(show, check=True, capture_output=True, text=True).stdout
+    assert "results: results/act_lift_board_s0 (chunk25, ensemble)" in log and "unrelated.txt" not in log
+    assert "results/act_lift_board_s0/eval/eval_results_chunk25.json" in log
+    # a rerun skips the cell and commits nothing new
+    calls.clear()
+    assert run_cell(cell, repo, log=logged.append) == "skip" and calls == ["git"]
+
+
+def test_eval_mode_parsing():
+    assert [EvalMode.parse(t).tag for t in ("chunk:25", "chunk", "ensemble")] == [
+        "chunk25",
+        "chunk",
+        "ensemble",
+    ]
+    assert EvalMode.parse("chunk").overrides() == ["mode=chunk", "chunk_steps=null"]  # not the profile's 25
+    for bad in ("chunky", "ensemble:3", "chunk:x", "chunk:0"):
+        with pytest.raises(UserError, match="eval_modes"):
+            EvalMode.parse(bad)
