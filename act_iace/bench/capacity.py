@@ -10,9 +10,11 @@ IACE, one local encoder layer per arm: with the 2 IACE layers, 4 encoder layers 
 
 FLOPs are counted by `torch.utils.flop_counter.FlopCounterMode` (matrix multiplications and convolutions;
 one multiply-add = 2 FLOPs) over `Policy.compute_loss` + `backward()` on one batch of the profile's batch
-size in training mode (the CVAE encoder included), and over one inference forward (`predict_chunk`,
-batch 1, no CVAE). The optimizer step and elementwise ops are not counted. Counting runs the step once, in
-fp32 on the CPU, whatever `train.amp` says: the count does not depend on the precision.
+size in training mode (the CVAE encoder included); once more from the backbone's features (the feature
+cache's path: everything but the backbone, which is shared by every model), and over one inference
+forward (`predict_chunk`, batch 1, no CVAE). The optimizer step and elementwise ops are not counted.
+Counting runs the step once, in fp32 on the CPU, whatever `train.amp` says: the count does not depend on
+the precision.
 """
 
 from __future__ import annotations
@@ -105,12 +107,16 @@ def measure(model: str, profile: str = "cpu", overrides: Sequence[str] = (), con
     hw = tuple(cfg.task.image_size)
     batch = _batch(cfg.model, hw, cfg.train.batch_size, torch.device("cpu"))
     obs = {"qpos": batch["qpos"][:1], "images": batch["images"][:1]}
+    with torch.no_grad():  # the backbone's output, as the feature cache feeds it (uint8 -> [0, 1])
+        feats = policy.model.image_features(batch["images"].float() / 255.0)
+    no_backbone = {**{k: v for k, v in batch.items() if k != "images"}, "features": feats}
     m = cfg.model
     return {
         "model": model,
         "overrides": list(overrides),
         "params": parameter_parts(policy.model),
         "train_flops_per_step": step_flops(policy, batch),
+        "train_flops_without_backbone": step_flops(policy, no_backbone),
         "inference_flops": inference_flops(policy, obs),
         "batch": cfg.train.batch_size,
         "image_hw": list(hw),
@@ -141,19 +147,21 @@ def to_markdown(rows: list[dict], profile: str) -> str:
     lines = [
         f"Profile `{profile}`: batch {first['batch']}, {len(first['cameras'])} cameras "
         f"{first['image_hw'][0]}x{first['image_hw'][1]}, sizes {first['sizes']}. Params in millions; "
-        "GFLOP of one training step (forward + backward, CVAE included) and of one inference forward "
-        "(batch 1), counted by torch FlopCounterMode.",
+        "GFLOP of one training step (forward + backward, CVAE included), of the same step without the "
+        "backbone (from its features), and of one inference forward (batch 1); torch FlopCounterMode.",
         "",
         "| model | params (M) | backbone | encoders | decoders | CVAE | other | train GFLOP/step | "
-        "vs act | inference GFLOP |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "vs act | without backbone | vs act | inference GFLOP |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         p = r["params"]
-        ratio = f"{r['train_flops_per_step'] / ref['train_flops_per_step']:.2f}" if ref else "—"
         cols = [_m(p.get(k, 0)) for k in ("total", "backbone", "encoders", "decoders", "cvae", "other")]
-        lines.append(f"| {r['name']} | " + " | ".join(cols) + f" | {r['train_flops_per_step'] / 1e9:.1f} | "
-                     f"{ratio} | {r['inference_flops'] / 1e9:.2f} |")  # fmt: skip
+        for key in ("train_flops_per_step", "train_flops_without_backbone"):
+            cols.append(f"{r[key] / 1e9:.1f}")
+            cols.append(f"{r[key] / ref[key]:.2f}" if ref else "—")
+        cols.append(f"{r['inference_flops'] / 1e9:.2f}")
+        lines.append(f"| {r['name']} | " + " | ".join(cols) + " |")
     variants = [f"`{r['name']}`: {' '.join(r['overrides'])}" for r in rows if r["overrides"]]
     if variants:
         lines += ["", "Overrides: " + "; ".join(variants) + "."]

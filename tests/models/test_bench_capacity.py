@@ -18,8 +18,11 @@ def test_config_is_the_profiles_as_train_py_composes_it():
 def test_flops_are_positive_and_grow_with_the_batch():
     one = measure("iace_split", "smoke", [*TINY, "train.batch_size=1"])
     two = measure("iace_split", "smoke", [*TINY, "train.batch_size=2"])
-    assert one["train_flops_per_step"] > 0 and one["inference_flops"] > 0
-    assert 1.8 < two["train_flops_per_step"] / one["train_flops_per_step"] < 2.2  # linear in the batch
+    assert (
+        one["train_flops_per_step"] > one["train_flops_without_backbone"] > 0 and one["inference_flops"] > 0
+    )
+    for key in ("train_flops_per_step", "train_flops_without_backbone"):
+        assert 1.8 < two[key] / one[key] < 2.2  # linear in the batch
     assert two["inference_flops"] == one["inference_flops"]  # always batch 1
     assert two["params"] == one["params"] and one["params"]["total"] == sum(
         v for k, v in one["params"].items() if k != "total"
