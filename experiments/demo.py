@@ -12,7 +12,7 @@ so it exercises exactly what a user runs. Defaults fit in about 15 minutes on a 
 is skipped when its output is already complete (a rerun only prints the tables).
 
     python experiments/demo.py [--task transfer_cube] [--demos 10] [--model act] [--train-steps 1500]
-        [--shipped policies/iace_split_transfer_cube] [--shipped-episodes 20]
+        [--shipped policies/act_transfer_cube] [--shipped-episodes 20]
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ from cells import Cell, run_cell  # experiments/cells.py (this script's folder)
 from act_iace.user_errors import UserError
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
-SHIPPED = REPO_ROOT / "policies" / "iace_split_transfer_cube"
+SHIPPED = REPO_ROOT / "policies" / "act_transfer_cube"
 
 
 def first_success_video(eval_dir: Path) -> Path | None:

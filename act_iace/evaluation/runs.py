@@ -122,7 +122,7 @@ def load_run(path: str | Path, mode: str | None = None) -> RunRecord:
             rec.problems.append(f"{run_file}: top level: expected a JSON object")
         elif data is not None:
             rec.run = data
-    else:
+    elif not (path / "policy.json").is_file():  # a checkpoint evaluated on its own has no run.json
         rec.problems.append(f"{run_file}: missing")
     if res_file.is_file():
         data = _read_json(res_file, rec)

@@ -28,7 +28,7 @@ def test_demo_end_to_end(tmp_path):
     run = tmp_path / "out" / "act_transfer_cube_s0"
     assert (run / "eval" / "eval_results.json").is_file() and list((run / "eval" / "videos").glob("*.mp4"))
     assert "results table: the shipped policy" in r.stdout and "video of a successful episode:" in r.stdout
-    shipped = tmp_path / "out_shipped" / "iace_split_transfer_cube" / "eval" / "eval_results.json"
+    shipped = tmp_path / "out_shipped" / "act_transfer_cube" / "eval" / "eval_results.json"
     assert shipped.is_file() and len(list(shipped.parent.glob("videos/*.mp4"))) == 2
     again = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=900)
     assert again.returncode == 0 and "act/transfer_cube/s0: skip" in again.stdout

@@ -105,6 +105,8 @@ def test_loader_reports_broken_files(tmp_path, make_run):
     assert rec.result is None and "disagrees with run.json" in rec.problems[0]
     (d / "run.json").unlink()
     assert "run.json: missing" in load_run(d).problems[0]
+    (d / "policy.json").write_text("{}")  # a checkpoint directory evaluated on its own: no run.json is fine
+    assert not load_run(d).problems
 
 
 def test_cli_writes_each_format(outputs, tmp_path, capsys):
