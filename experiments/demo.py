@@ -79,7 +79,8 @@ def main(argv: list[str] | None = None) -> int:
     ])  # fmt: skip
     steps = args.train_steps
     train = [
-        "train=smoke", f"task.dataset_dir={data}", f"task.image_size=[{h},{w}]", f"train.max_steps={steps}",
+        "train=smoke", "train.progress=true", f"task.dataset_dir={data}", f"task.image_size=[{h},{w}]",
+        f"train.max_steps={steps}",
         "train.epochs=100000", f"train.val_every_steps={max(1, steps // 5)}",
         f"train.ckpt_every_steps={max(1, steps // 5)}", f"train.log_every_steps={max(1, steps // 10)}",
     ]  # fmt: skip
