@@ -27,10 +27,13 @@ from pathlib import Path
 
 from cells import Cell, run_cell  # experiments/cells.py (this script's folder)
 
-from act_iace.user_errors import UserError
-
 REPO_ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = REPO_ROOT / "policies" / "act_transfer_cube"
+MAKE_SHIPPED = (
+    "OMP_NUM_THREADS=2 python experiments/learn.py --model act --steps 3400 --keep-every 850 "
+    "--out outputs/learn/act && python -m act_iace.policy.export outputs/learn/act "
+    "--out policies/act_transfer_cube (about 45 min on 2 cores; docs/results.md, `make demo`)"
+)
 
 
 def first_success_video(eval_dir: Path) -> Path | None:
@@ -57,10 +60,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--shipped-episodes", type=int, default=20)
     args = ap.parse_args(argv)
     shipped = None if str(args.shipped) in ("", ".") else args.shipped.resolve()
-    if shipped is not None and not (shipped / "policy.json").is_file():
-        raise UserError(
-            f"--shipped: {shipped}: no policy.json (a directory from python -m act_iace.policy.export)"
-        )
+    if shipped is not None and not (shipped / "policy.safetensors").is_file():
+        # the weights (14 MB) are not committed: the repository keeps no file over 5 MB
+        print(f"shipped policy: {shipped}/policy.safetensors is not here; skipping it. Produce it with\n"
+              f"  {MAKE_SHIPPED}", flush=True)  # fmt: skip
+        shipped = None
 
     h, w = (int(x) for x in args.image_size.split(","))
     data = (args.data / args.task).resolve()
