@@ -27,6 +27,8 @@ from pathlib import Path
 
 from cells import Cell, run_cell  # experiments/cells.py (this script's folder)
 
+from act_iace.policy import CONFIG_FILE, WEIGHTS_FILE
+
 REPO_ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = REPO_ROOT / "policies" / "act_transfer_cube"
 MAKE_SHIPPED = (
@@ -60,9 +62,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--shipped-episodes", type=int, default=20)
     args = ap.parse_args(argv)
     shipped = None if str(args.shipped) in ("", ".") else args.shipped.resolve()
-    if shipped is not None and not (shipped / "policy.safetensors").is_file():
+    if shipped is not None and not (shipped / WEIGHTS_FILE).is_file():
         # the weights (14 MB) are not committed: the repository keeps no file over 5 MB
-        print(f"shipped policy: {shipped}/policy.safetensors is not here; skipping it. Produce it with\n"
+        print(f"shipped policy: {shipped / WEIGHTS_FILE} is not here; skipping it. Produce it with\n"
               f"  {MAKE_SHIPPED}", flush=True)  # fmt: skip
         shipped = None
 
@@ -96,7 +98,7 @@ def main(argv: list[str] | None = None) -> int:
     if shipped is not None:
         # evaluated in a copy, so the repository's policies/ stays as committed (eval writes beside it)
         copy = args.outputs.resolve().with_name(args.outputs.name + "_shipped") / shipped.name
-        if not (copy / "policy.json").is_file():
+        if not (copy / CONFIG_FILE).is_file():
             shutil.copytree(shipped, copy, dirs_exist_ok=True)
         step(f"evaluate the shipped policy {shipped.name} on {args.shipped_episodes} episodes", [
             py, "eval.py", f"checkpoint={copy}", f"episodes={args.shipped_episodes}", "mode=chunk",
