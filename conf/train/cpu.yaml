@@ -1,16 +1,20 @@
 # @package _global_
 # The CPU recipe (docs/training.md, "what matters at CPU scale"): learns transfer_cube on 2 cores without
 # pretrained weights. Small images, three cameras (both wrist cameras, which the IACE models need, plus
-# the top camera), a smaller transformer, and a ResNet18 trained end to end from random init with
-# GroupNorm, cut after layer3 (a 96x128 frame is 6x8 tokens), bf16 autocast on CPUs with bf16 units
-# (fp32 elsewhere), and a step budget rather than epochs: 3400 steps are 31 min at the 0.55 s/step
-# measured on a quiet 2-core AMX machine.
+# the top camera), a smaller transformer, the parallel IACE reading, and a ResNet18 trained end to end
+# from random init with GroupNorm, cut after layer3 (a 96x128 frame is 6x8 tokens), bf16 autocast on CPUs
+# with bf16 units (fp32 elsewhere), and a step budget rather than epochs: 3400 steps are 31 min at the
+# 0.55 s/step measured on a quiet 2-core AMX machine.
 model:
   hidden_dim: 256
   dim_feedforward: 1024
   enc_layers: 4
   local_enc_layers: 2
   iace_layers: 2
+  # The IACE models' "parallel" reading (docs/architecture.md): the IACE encodes [CLS_G, qpos, scene]
+  # beside the local encoders. With the sequential reading (local outputs in, the model default) the
+  # IACE models never learned to read cam_high here (docs/results.md). No-op for act and noiace_*.
+  iace_input: none
   dec_layers: 1
   chunk_size: 50
   pretrained_backbone: false      # nothing to load offline; say so rather than warn

@@ -92,6 +92,9 @@ def test_profiles_hold_their_recipes():
     )
     assert cpu.optim.lr == cpu.optim.lr_backbone == 1e-4  # a random-init backbone learns at the full rate
     assert cpu.train.amp and cpu.train.augment_shift == 0 and not cpu.train.feature_cache
+    # the parallel IACE reading (the sequential one never learned to read cam_high at this scale)
+    assert cpu.model.iace_input == "none" and paper.model.iace_input == "tokens"
+    assert _typed(["train=cpu", "model=iace_split"]).model.iace_input == "none"
     assert max(cpu.task.image_size) <= 160 and cpu.train.epochs is None and cpu.train.max_steps > 0
     # a command-line override still beats the profile
     assert _typed(["train=cpu", "model.hidden_dim=128"]).model.hidden_dim == 128
