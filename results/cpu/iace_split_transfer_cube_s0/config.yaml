@@ -10,7 +10,7 @@ model:
   dec_layers: 1
   local_enc_layers: 2
   iace_layers: 2
-  iace_input: tokens
+  iace_input: none
   iace_memory: all
   dropout: 0.1
   fast_dropout: true
