@@ -104,6 +104,11 @@ def pick_attention_run(records: Any, checkpoint: str = "best") -> Path | None:
 def env_observation(checkpoint_dir: str | Path, seed: int = EVAL_SEED_START) -> dict[str, Any]:
     """The first observation of the checkpoint's task env at ``seed``, made as evaluation makes it and
     as ``select_action`` takes it: ``{"qpos": (D,), "images": (N, 3, H, W) uint8}``."""
+    return env_observations(checkpoint_dir, [seed])[0]
+
+
+def env_observations(checkpoint_dir: str | Path, seeds: list[int]) -> list[dict[str, Any]]:
+    """`env_observation` at each of ``seeds``, from one env (reset once per seed)."""
     # Import the policy stack (torchvision pulls in triton's LLVM) before any EGL/llvmpipe context
     # exists: the other order segfaults on Mesa machines (seen here with torch 2.14 + mujoco 3.8).
     import act_iace.policy  # noqa: F401
@@ -112,9 +117,14 @@ def env_observation(checkpoint_dir: str | Path, seed: int = EVAL_SEED_START) -> 
 
     spec = load_target(checkpoint_dir).observation
     env = make_env(spec)
+    out = []
     try:
-        obs = env.reset(seed)
+        for seed in seeds:
+            obs = env.reset(seed)
+            images = policy_frames(obs, spec).transpose(0, 3, 1, 2)
+            out.append(
+                {"qpos": np.asarray(obs["qpos"], dtype=np.float32), "images": np.ascontiguousarray(images)}
+            )
     finally:
         env.close()
-    images = policy_frames(obs, spec).transpose(0, 3, 1, 2)
-    return {"qpos": np.asarray(obs["qpos"], dtype=np.float32), "images": np.ascontiguousarray(images)}
+    return out

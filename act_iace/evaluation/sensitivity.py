@@ -54,11 +54,11 @@ def swap_sensitivity(policy: Any, qpos: np.ndarray, images: np.ndarray) -> dict[
 
 def checkpoint_sensitivity(checkpoint_dir: str | Path, seeds: list[int]) -> dict[str, float]:
     """`swap_sensitivity` of a checkpoint on its task env's first observations at `seeds`."""
-    from act_iace.evaluation.attention import env_observation
+    from act_iace.evaluation.attention import env_observations
     from act_iace.policy import Policy
 
     policy = Policy.load(checkpoint_dir)
-    obs = [env_observation(checkpoint_dir, s) for s in seeds]
+    obs = env_observations(checkpoint_dir, seeds)
     return swap_sensitivity(policy, np.stack([o["qpos"] for o in obs]), np.stack([o["images"] for o in obs]))
 
 
