@@ -27,14 +27,14 @@ from pathlib import Path
 
 from cells import Cell, run_cell  # experiments/cells.py (this script's folder)
 
-from act_iace.policy import CONFIG_FILE, WEIGHTS_FILE
+from act_iace.policy import CONFIG_FILE, has_weights
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = REPO_ROOT / "policies" / "act_transfer_cube"
 MAKE_SHIPPED = (
     "OMP_NUM_THREADS=2 python experiments/learn.py --model act --steps 3400 --keep-every 850 "
     "--out outputs/learn/act && python -m act_iace.policy.export outputs/learn/act "
-    "--out policies/act_transfer_cube (about 45 min on 2 cores; docs/results.md, `make demo`)"
+    "--out policies/act_transfer_cube --shard-mb 4 (about 45 min on 2 cores; docs/results.md, `make demo`)"
 )
 
 
@@ -62,9 +62,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--shipped-episodes", type=int, default=20)
     args = ap.parse_args(argv)
     shipped = None if str(args.shipped) in ("", ".") else args.shipped.resolve()
-    if shipped is not None and not (shipped / WEIGHTS_FILE).is_file():
-        # the weights (14 MB) are not committed: the repository keeps no file over 5 MB
-        print(f"shipped policy: {shipped / WEIGHTS_FILE} is not here; skipping it. Produce it with\n"
+    if shipped is not None and not has_weights(shipped):
+        # a copy without its weight files (e.g. a checkout that left them out): say how to make them
+        print(f"shipped policy: {shipped}: policy.json or a weight file it names is not here; skipping it. "
+              f"Produce it with\n"
               f"  {MAKE_SHIPPED}", flush=True)  # fmt: skip
         shipped = None
 

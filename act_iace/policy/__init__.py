@@ -1,6 +1,14 @@
 """Policy = zoo model + normalisation + execution (temporal ensembling / chunking) + save/load."""
 
-from act_iace.policy.policy import CONFIG_FILE, WEIGHTS_FILE, ExecutionConfig, Policy, describe
+from act_iace.policy.policy import (
+    CONFIG_FILE,
+    WEIGHTS_FILE,
+    ExecutionConfig,
+    Policy,
+    describe,
+    has_weights,
+    weight_files,
+)
 from act_iace.policy.temporal_ensemble import TemporalEnsembler, offline_temporal_ensemble
 
 __all__ = [
@@ -9,6 +17,8 @@ __all__ = [
     "ExecutionConfig",
     "Policy",
     "describe",
+    "has_weights",
+    "weight_files",
     "TemporalEnsembler",
     "offline_temporal_ensemble",
 ]

@@ -1,9 +1,12 @@
 """Export a trained checkpoint as a small, self-describing policy to ship (e.g. `policies/` for `make demo`).
 
     python -m act_iace.policy.export outputs/learn/iace_split --out policies/iace_split_transfer_cube \
-        [--checkpoint last] [--dtype float16] [--commit <sha>]
+        [--checkpoint last] [--dtype float16] [--shard-mb 0] [--commit <sha>]
 
-Writes `<out>/policy.safetensors` (inference-only: no CVAE encoder; floats at `--dtype`), `policy.json`
+Writes `<out>/policy.safetensors` (inference-only: no CVAE encoder; floats at `--dtype`; weights over
+`--shard-mb` MB of tensor data go to several files `policy-0000i-of-0000n.safetensors`, so that this
+repository, which keeps no file over 5 MB, can hold them: `policies/` is exported with `--shard-mb 4`;
+the default 0 writes one file), `policy.json`
 (model config, norm stats, observation spec, demo seeds: what evaluation needs) and `provenance.json`:
 the source checkpoint and its step, the commit that trained it (run.json "code"; `--commit` states it for
 a run older than that field, and the file says it was stated), the commit that exported it, the training
@@ -21,7 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from act_iace.atomic import atomic_write_json
-from act_iace.policy.policy import CONFIG_FILE, WEIGHT_DTYPES, WEIGHTS_FILE, Policy
+from act_iace.policy.policy import CONFIG_FILE, WEIGHT_DTYPES, Policy, weight_files
 from act_iace.provenance import source_revision
 from act_iace.user_errors import UserError
 
@@ -55,12 +58,19 @@ def _eval_summaries(run: Path) -> dict[str, Any]:
 
 
 def export_policy(
-    source: Path, out: Path, checkpoint: str = "last", dtype: str = "float16", commit: str | None = None
+    source: Path,
+    out: Path,
+    checkpoint: str = "last",
+    dtype: str = "float16",
+    commit: str | None = None,
+    shard_mb: float = 0.0,
 ) -> dict[str, Any]:
     """Write the shipped policy to `out` (replacing an earlier export); returns its provenance."""
     ckpt, run = _source(Path(source), checkpoint)
     if dtype not in WEIGHT_DTYPES:
         raise UserError(f"--dtype: unknown {dtype!r}; known: {', '.join(WEIGHT_DTYPES)}")
+    if not shard_mb >= 0:
+        raise UserError(f"--shard-mb: must be >= 0 (0: one file), got {shard_mb}")
     policy = Policy.load(ckpt)
     run_json = json.loads((run / "run.json").read_text()) if run else {}
     code = run_json.get("code")
@@ -71,7 +81,23 @@ def export_policy(
     out = Path(out)
     tmp = out.with_name(out.name + ".tmp")
     shutil.rmtree(tmp, ignore_errors=True)
-    policy.save(tmp, inference_only=True, weights_dtype=dtype)
+    try:
+        provenance = _write(tmp, policy, ckpt, run, run_json, code, progress, dtype, shard_mb)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)  # nothing half-written is left behind
+        raise
+    if out.exists():
+        shutil.rmtree(out)
+    tmp.rename(out)
+    return provenance
+
+
+def _write(
+    tmp: Path, policy: Policy, ckpt: Path, run: Path | None, run_json: dict[str, Any], code: Any,
+    progress: dict[str, Any], dtype: str, shard_mb: float,
+) -> dict[str, Any]:  # fmt: skip
+    policy.save(tmp, inference_only=True, weights_dtype=dtype, shard_bytes=int(shard_mb * 1e6) or None)
+    files = weight_files(json.loads((tmp / CONFIG_FILE).read_text()))
     provenance = {
         "source_checkpoint": str(ckpt),
         "step": progress.get("step"),
@@ -80,7 +106,8 @@ def export_policy(
         "exported_by": source_revision(),
         "weights_dtype": dtype,
         "inference_only": True,
-        "weights_bytes": (tmp / WEIGHTS_FILE).stat().st_size,
+        "weights_bytes": sum((tmp / f).stat().st_size for f in files),
+        "weights_files": files,
         "demo_seeds": policy.trained_on.get("demo_seeds"),
         "training_seed": policy.trained_on.get("seed"),
         "run": run_json,
@@ -89,9 +116,6 @@ def export_policy(
     atomic_write_json(tmp / PROVENANCE_FILE, provenance, indent=1)
     if run and (run / "config.yaml").is_file():
         shutil.copyfile(run / "config.yaml", tmp / TRAIN_CONFIG_FILE)
-    if out.exists():
-        shutil.rmtree(out)
-    tmp.rename(out)
     return provenance
 
 
@@ -102,8 +126,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--checkpoint", default="last", help="with a run directory: checkpoints/<name>")
     ap.add_argument("--dtype", default="float16", help=f"weights precision ({', '.join(WEIGHT_DTYPES)})")
     ap.add_argument("--commit", default=None, help="the training commit, for a run.json without 'code'")
+    ap.add_argument("--shard-mb", type=float, default=0.0,
+                    help="most MB of weights a file (0: one file); policies/ uses 4")  # fmt: skip
     args = ap.parse_args(argv)
-    prov = export_policy(args.source, args.out, args.checkpoint, args.dtype, args.commit)
+    prov = export_policy(args.source, args.out, args.checkpoint, args.dtype, args.commit, args.shard_mb)
     print(json.dumps({"out": str(args.out), "step": prov["step"], "weights_bytes": prov["weights_bytes"],
                       "trained_by": prov["trained_by"]}))  # fmt: skip
     return 0

@@ -1,7 +1,8 @@
 """`Policy`: a zoo model plus its normalisation and execution mode; the unit that is saved and loaded.
 
 Raw units in, raw units out: `compute_loss` takes dataset batches, `predict_chunk`/`select_action` take
-observations (qpos in joint units, uint8 images). Checkpoints are `policy.safetensors` (weights) plus
+observations (qpos in joint units, uint8 images). Checkpoints are `policy.safetensors` (weights; or
+shards `policy-00001-of-00003.safetensors`, ... listed in `policy.json`, for a repository's file limit) plus
 `policy.json` (model config, norm stats, execution config, the observation spec and what the policy was
 trained on); loading never unpickles anything. A checkpoint is self-describing: evaluation needs nothing
 else (docs/interfaces.md, "Policy checkpoints").
@@ -37,6 +38,30 @@ NORM_FIELDS = ("qpos_mean", "qpos_std", "action_mean", "action_std")
 # inference-only export leaves them out (a third of `act`'s parameters at the cpu profile).
 TRAINING_ONLY_PREFIXES = ("cvae.",)
 WEIGHT_DTYPES = {"float32": torch.float32, "float16": torch.float16, "bfloat16": torch.bfloat16}
+
+
+def shard_names(n: int) -> list[str]:
+    """The weight files of a checkpoint saved in `n` shards (1: the single `policy.safetensors`)."""
+    return [WEIGHTS_FILE] if n == 1 else [f"policy-{i:05d}-of-{n:05d}.safetensors" for i in range(1, n + 1)]
+
+
+def split_state(state: dict[str, torch.Tensor], max_bytes: int | None) -> list[dict[str, torch.Tensor]]:
+    """`state` cut, in key order, into groups of at most `max_bytes` of tensor data (None: one group). A
+    tensor larger than `max_bytes` alone is refused: a shard could not keep to the limit."""
+    if max_bytes is None:
+        return [state]
+    shards: list[dict[str, torch.Tensor]] = [{}]
+    used = 0
+    for key, tensor in state.items():
+        size = tensor.numel() * tensor.element_size()
+        if size > max_bytes:
+            raise UserError(f"shard size: {max_bytes} bytes is smaller than the tensor {key} ({size} bytes)")
+        if used + size > max_bytes and shards[-1]:
+            shards.append({})
+            used = 0
+        shards[-1][key] = tensor
+        used += size
+    return shards
 
 
 @dataclass
@@ -189,11 +214,17 @@ class Policy(nn.Module):
 
     # ---- checkpoints ----------------------------------------------------------------------------
     def save(
-        self, directory: str | os.PathLike, inference_only: bool = False, weights_dtype: str = "float32"
+        self,
+        directory: str | os.PathLike,
+        inference_only: bool = False,
+        weights_dtype: str = "float32",
+        shard_bytes: int | None = None,
     ) -> Path:
         """Write policy.safetensors + policy.json. `inference_only` leaves out the training-only weights
         (TRAINING_ONLY_PREFIXES); `weights_dtype` ("float16", "bfloat16") stores floating tensors at that
-        precision: both make a small artifact to ship. Loading casts back to the model's float32."""
+        precision: both make a small artifact to ship. Loading casts back to the model's float32.
+        `shard_bytes` splits the weights into files of at most that much tensor data (`shard_names`; the
+        safetensors header adds a few kB), for a repository that keeps no large file."""
         if weights_dtype not in WEIGHT_DTYPES:
             raise UserError(f"weights_dtype: unknown {weights_dtype!r}; known: {', '.join(WEIGHT_DTYPES)}")
         directory = Path(directory)
@@ -205,7 +236,13 @@ class Policy(nn.Module):
                 continue
             v = v.detach().contiguous().cpu()
             state[k] = v.to(dtype) if v.is_floating_point() else v
-        atomic_write(directory / WEIGHTS_FILE, lambda p: save_file(state, str(p), metadata={"format": "pt"}))
+        shards = split_state(state, shard_bytes)
+        names = shard_names(len(shards))
+        for stale in (*directory.glob("policy-*-of-*.safetensors"), directory / WEIGHTS_FILE):
+            if stale.name not in names:
+                stale.unlink(missing_ok=True)  # a re-save with other sharding leaves no orphan
+        for name, part in zip(names, shards):
+            atomic_write(directory / name, lambda p, t=part: save_file(t, str(p), metadata={"format": "pt"}))
         meta = {
             "format_version": FORMAT_VERSION,
             "model": self.model_cfg.to_dict(),
@@ -215,8 +252,10 @@ class Policy(nn.Module):
             "trained_on": self.trained_on,
             "inference_only": bool(inference_only or self.inference_only),
             "weights_dtype": weights_dtype,
-            "sha256": checksum.record(directory, WEIGHTS_FILE),
+            "sha256": checksum.record(directory, *names),
         }
+        if len(names) > 1:
+            meta["weights_files"] = names
         atomic_write_text(directory / CONFIG_FILE, json.dumps(meta, indent=2) + "\n")
         return directory
 
@@ -229,8 +268,10 @@ class Policy(nn.Module):
     ) -> Policy:
         """Rebuild from `save`; `execution` overrides the saved execution config. `policy.observation` is
         the saved ObservationSpec (None in a checkpoint older than it)."""
-        meta_path, weights_path = Path(directory) / CONFIG_FILE, Path(directory) / WEIGHTS_FILE
+        meta_path = Path(directory) / CONFIG_FILE
         meta = _read_meta(directory)
+        names = weight_files(meta)
+        weights_path = Path(directory) / names[0]
         cfg = ModelConfig.from_dict(meta["model"])
         try:
             stats = NormStats.from_dict(meta["norm_stats"])
@@ -240,7 +281,9 @@ class Policy(nn.Module):
         ex = execution or ExecutionConfig(**meta["execution"])
         policy = cls(cfg, stats, ex, False, obs, meta.get("trained_on"))
         checksum.verify(directory, meta.get("sha256"), meta_path)
-        state = load_file(str(weights_path))  # load_state_dict casts float16/bfloat16 back to float32
+        state = {}  # load_state_dict casts float16/bfloat16 back to float32
+        for name in names:
+            state.update(load_file(str(Path(directory) / name)))
         if not meta.get("inference_only"):
             policy.model.load_state_dict(state, strict=True)
             return policy.to(map_location)
@@ -256,16 +299,33 @@ class Policy(nn.Module):
         return policy.to(map_location)
 
 
+def weight_files(meta: dict[str, Any]) -> list[str]:
+    """The weight files a checkpoint's policy.json names: its shards, or the single policy.safetensors."""
+    return list(meta.get("weights_files") or [WEIGHTS_FILE])
+
+
+def has_weights(directory: str | os.PathLike) -> bool:
+    """Whether a checkpoint directory holds policy.json and every weight file it names."""
+    directory = Path(directory)
+    try:
+        meta = json.loads((directory / CONFIG_FILE).read_text())
+    except (OSError, json.JSONDecodeError):
+        return False
+    return all((directory / name).is_file() for name in weight_files(meta))
+
+
 def _read_meta(directory: str | os.PathLike) -> dict[str, Any]:
     directory = Path(directory)
-    for path in (directory / CONFIG_FILE, directory / WEIGHTS_FILE):
-        if not path.is_file():
-            raise FileNotFoundError(f"{path}: missing (not a policy checkpoint directory)")
     meta_path = directory / CONFIG_FILE
+    if not meta_path.is_file():
+        raise FileNotFoundError(f"{meta_path}: missing (not a policy checkpoint directory)")
     try:
         meta = json.loads(meta_path.read_text())
     except json.JSONDecodeError as e:
         raise UserError(f"{meta_path}: not valid JSON ({e})") from None
+    for name in weight_files(meta):
+        if not (directory / name).is_file():
+            raise FileNotFoundError(f"{directory / name}: missing (not a policy checkpoint directory)")
     for key in ("model", "norm_stats", "execution"):
         if key not in meta:
             raise UserError(f"{meta_path}: {key}: missing")

@@ -19,7 +19,7 @@ def test_demo_end_to_end(tmp_path):
     assert r.returncode == 0, (r.stdout[-3000:], r.stderr[-3000:])
     assert "act/transfer_cube: 100%" in r.stderr and "4/4" in r.stderr  # the training progress bar
     assert "| act | " in r.stdout and "transfer_cube: transfer" in r.stdout
-    assert "policy.safetensors is not here; skipping it" in r.stdout
+    assert "is not here; skipping it" in r.stdout
     assert "results table: the shipped policy" not in r.stdout
     run = tmp_path / "out" / "act_transfer_cube_s0"
     assert (run / "eval" / "eval_results.json").is_file() and list((run / "eval" / "videos").glob("*.mp4"))

@@ -93,6 +93,7 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, monkeypatch) -> None
         ([str(tmp_path / "nowhere"), "--out", str(tmp_path / "o")], "neither a run directory"),
         ([str(run), "--out", str(tmp_path / "o"), "--checkpoint", "best"], "no policy checkpoint there"),
         ([str(run), "--out", str(tmp_path / "o"), "--dtype", "int8"], "--dtype: unknown 'int8'"),
+        ([str(run), "--out", str(tmp_path / "o"), "--shard-mb", "-1"], "--shard-mb: must be >= 0"),
     ]
     for argv, message in cases:
         with pytest.raises(SystemExit) as exit_info:
@@ -100,4 +101,49 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, monkeypatch) -> None
         assert exit_info.value.code == 2
         err = capsys.readouterr().err.strip()
         assert message in err and len(err.splitlines()) == 1, err
+    assert not (tmp_path / "o").exists() and not (tmp_path / "o.tmp").exists()
+
+
+def test_sharded_export_keeps_every_file_under_the_limit_and_loads_the_same(tmp_path) -> None:
+    policy = make_policy("iace_split", mode="chunk", n_steps=3)
+    policy.eval()
+    run = fake_run(tmp_path, policy)
+    whole = export_policy(run, tmp_path / "whole", shard_mb=0)
+    with safe_open(str(tmp_path / "whole" / WEIGHTS_FILE), "pt") as f:
+        sizes = [f.get_tensor(k).numel() * 2 for k in f.keys()]
+    limit = max(sizes) / 1e6  # MB of tensor data a file: the largest tensor fits, the whole takes several
+    prov = export_policy(run, tmp_path / "shards", shard_mb=limit)
+    files = prov["weights_files"]
+    assert whole["weights_files"] == [WEIGHTS_FILE] and len(files) >= 3
+    assert files[0] == f"policy-00001-of-{len(files):05d}.safetensors"
+    header = 16 * 1024  # the safetensors JSON header of a shard: names, shapes, offsets
+    assert all((tmp_path / "shards" / f).stat().st_size <= limit * 1e6 + header for f in files)
+    keys = [set(safe_open(str(tmp_path / "shards" / f), "pt").keys()) for f in files]
+    assert sum(len(k) for k in keys) == len(set().union(*keys))  # every tensor in exactly one shard
+    assert set().union(*keys) == set(safe_open(str(tmp_path / "whole" / WEIGHTS_FILE), "pt").keys())
+
+    a, b = Policy.load(tmp_path / "whole"), Policy.load(tmp_path / "shards")
+    a.eval(), b.eval()
+    assert torch.equal(a.predict_chunk(obs(0)), b.predict_chunk(obs(0)))
+
+    # one shard changed or gone: refused, naming that file
+    victim = tmp_path / "shards" / files[1]
+    data = bytearray(victim.read_bytes())
+    data[-1] ^= 0x01
+    victim.write_bytes(bytes(data))
+    with pytest.raises(UserError, match=files[1] + ": content hash mismatch"):
+        Policy.load(tmp_path / "shards")
+    victim.unlink()
+    with pytest.raises(FileNotFoundError, match=files[1] + ": missing"):
+        Policy.load(tmp_path / "shards")
+
+    # exporting again unsharded into the same place leaves no shard behind
+    Policy.load(tmp_path / "whole").save(tmp_path / "shards", weights_dtype="float16")
+    assert sorted(p.name for p in (tmp_path / "shards").glob("*.safetensors")) == [WEIGHTS_FILE]
+
+
+def test_a_tensor_larger_than_a_shard_is_refused(tmp_path) -> None:
+    run = fake_run(tmp_path, make_policy("act"))
+    with pytest.raises(UserError, match="shard size: .* is smaller than the tensor"):
+        export_policy(run, tmp_path / "o", shard_mb=0.001)
     assert not (tmp_path / "o").exists() and not (tmp_path / "o.tmp").exists()
