@@ -3,8 +3,8 @@
 # pretrained weights. Small images, three cameras (both wrist cameras, which the IACE models need, plus
 # the top camera), a smaller transformer, the parallel IACE reading, and a ResNet18 trained end to end
 # from random init with GroupNorm, cut after layer3 (a 96x128 frame is 6x8 tokens), bf16 autocast on CPUs
-# with bf16 units (fp32 elsewhere), and a step budget rather than epochs: 3400 steps are 31 min at the
-# 0.55 s/step measured on a quiet 2-core AMX machine.
+# with bf16 units (fp32 elsewhere), and a step budget rather than epochs: 3400 steps are 28-32 min at the
+# 0.50-0.57 s/step the five models took alone on a 2-core AMX machine (docs/results.md).
 model:
   hidden_dim: 256
   dim_feedforward: 1024
