@@ -20,8 +20,6 @@ units (mean over joints and steps):
 
 from __future__ import annotations
 
-import argparse
-import json
 import sys
 from pathlib import Path
 from typing import Any
@@ -29,7 +27,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from act_iace.data.aloha import EVAL_SEED_START
+from act_iace.evaluation import diagnostic_cli
 from act_iace.user_errors import UserError, run_main
 
 AGES = (1, 5, 10, 25, 49)
@@ -125,35 +123,23 @@ def format_markdown(rows: dict[str, dict[str, Any]]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("checkpoints", nargs="+", type=Path, help="checkpoint directories (with policy.json)")
-    ap.add_argument("--episodes", type=int, default=8)
-    ap.add_argument("--seed-start", type=int, default=EVAL_SEED_START)
+    ap = diagnostic_cli.parser(__doc__.split("\n")[0], 8, "chunked episodes, one per seed")
     ap.add_argument("--chunk-steps", type=int, default=25, help="the executed chunk's length (chunked mode)")
-    ap.add_argument(
-        "--k", type=float, default=0.01, help="the ensembling weights' k (exp(-k i), i = 0 oldest)"
-    )
+    ap.add_argument("--k", type=float, default=0.01, help="ensembling weights exp(-k i), i = 0 the oldest")
     ap.add_argument("--early", type=int, default=50, help="policy steps counted as the early phase")
-    ap.add_argument("--format", choices=("md", "json"), default="md")
     args = ap.parse_args(argv)
     for name in ("episodes", "chunk_steps", "early"):
         if getattr(args, name) < 1:
             raise UserError(f"--{name.replace('_', '-')}: must be >= 1, got {getattr(args, name)}")
-    for ck in args.checkpoints:
-        if not (ck / "policy.json").is_file():
-            raise UserError(f"{ck}: not a checkpoint directory (no policy.json)")
-    seeds = list(range(args.seed_start, args.seed_start + args.episodes))
+    seeds = diagnostic_cli.seeds_of(args)
     rows = {
         str(ck): checkpoint_consistency(ck, seeds, args.chunk_steps, args.k, args.early)
         for ck in args.checkpoints
     }
-    if args.format == "json":
-        print(json.dumps({"seeds": [seeds[0], seeds[-1]], "chunk_steps": args.chunk_steps, "k": args.k,
-                          "early": args.early, "rows": rows}, indent=1))  # fmt: skip
-    else:
-        print(f"Overlapping predictions on chunked rollouts (seeds {seeds[0]}-{seeds[-1]}, a new chunk every "
-              f"{args.chunk_steps} steps; k = {args.k}; normalised action units):\n")  # fmt: skip
-        print(format_markdown(rows))
+    caption = (f"Overlapping predictions on chunked rollouts, a new chunk every {args.chunk_steps} steps, "
+               f"k = {args.k}, normalised action units")  # fmt: skip
+    diagnostic_cli.emit(args, rows, seeds, caption, format_markdown, chunk_steps=args.chunk_steps, k=args.k,
+                        early=args.early)  # fmt: skip
     return 0
 
 

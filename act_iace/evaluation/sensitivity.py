@@ -16,8 +16,6 @@ means the prediction follows that input almost entirely.
 
 from __future__ import annotations
 
-import argparse
-import json
 import sys
 from pathlib import Path
 from typing import Any
@@ -25,7 +23,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from act_iace.data.aloha import EVAL_SEED_START
+from act_iace.evaluation import diagnostic_cli
 from act_iace.user_errors import UserError, run_main
 
 
@@ -71,25 +69,14 @@ def format_markdown(rows: dict[str, dict[str, float]]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("checkpoints", nargs="+", type=Path, help="checkpoint directories (with policy.json)")
-    ap.add_argument("--episodes", type=int, default=16, help="first observations, one per seed (>= 2)")
-    ap.add_argument("--seed-start", type=int, default=EVAL_SEED_START)
-    ap.add_argument("--format", choices=("md", "json"), default="md")
+    ap = diagnostic_cli.parser(__doc__.split("\n")[0], 16, "first observations, one per seed (>= 2)")
     args = ap.parse_args(argv)
     if args.episodes < 2:
         raise UserError(f"--episodes: needs at least 2 (swaps are between episodes), got {args.episodes}")
-    for ck in args.checkpoints:
-        if not (ck / "policy.json").is_file():
-            raise UserError(f"{ck}: not a checkpoint directory (no policy.json)")
-    seeds = list(range(args.seed_start, args.seed_start + args.episodes))
+    seeds = diagnostic_cli.seeds_of(args)
     rows = {str(ck): checkpoint_sensitivity(ck, seeds) for ck in args.checkpoints}
-    if args.format == "json":
-        print(json.dumps({"seeds": [seeds[0], seeds[-1]], "rows": rows}, indent=1))
-    else:
-        print(f"Mean |change| of the normalised first chunk when one input is swapped with the next "
-              f"episode's (seeds {seeds[0]}-{seeds[-1]}):\n")  # fmt: skip
-        print(format_markdown(rows))
+    caption = "Mean |change| of the normalised first chunk when one input is swapped with the next episode's"
+    diagnostic_cli.emit(args, rows, seeds, caption, format_markdown)
     return 0
 
 
