@@ -146,6 +146,7 @@ class Plan:
     record: bool = False  # record the missing demos first
     evaluate: list[EvalMode] = field(default_factory=list)  # modes to evaluate (grid cells)
     replace: bool = False  # the results directory holds another training run: clear it before export
+    restart: bool = False  # a started run with no checkpoint to resume (killed early): clear it, train
     note: str = ""
 
 
@@ -241,8 +242,8 @@ def plan(cell: Cell) -> Plan:
     replace = res_dir is not None and res_dir.is_dir() and not same  # never mix two trainings' results
     if run is None or run.get("status") != "complete":
         record = cell.demos is not None and cell.demos.missing() > 0
-        action = "train" if run is None else "resume"
-        return Plan(action, record=record, evaluate=list(cell.modes), replace=replace)
+        action, restart = _start_or_resume(cell, run is not None)
+        return Plan(action, record=record, evaluate=list(cell.modes), replace=replace, restart=restart)
     usable = set(evaluated(cell.run_dir, cell)) | (set(in_results) if same else set())
     todo = [m for m in cell.modes if m.tag not in usable]
     if not todo:
@@ -264,7 +265,30 @@ def _plan_single(cell: Cell) -> Plan:
         return Plan("skip")
     if rec.status == "complete":
         return Plan("eval")
-    return Plan("resume")  # running (killed) or failed: continue from checkpoints/last
+    action, restart = _start_or_resume(cell, True)  # running (killed) or failed
+    return Plan(action, restart=restart)
+
+
+def _start_or_resume(cell: Cell, started: bool) -> tuple[str, bool]:
+    """(action, restart) for an unfinished cell: resume from checkpoints/last; a run killed before its
+    first checkpoint has nothing to resume (train.py would refuse), so it starts over."""
+    if not started:
+        return "train", False
+    if (cell.run_dir / "checkpoints" / "last").is_dir():
+        return "resume", False
+    return "train", True
+
+
+def clear_run_dir(run_dir: Path) -> None:
+    """Empty a run directory that has no checkpoint, under its run lock (refused while a live process owns
+    it); the lock file itself stays (act_iace.training.run_lock: it is never deleted)."""
+    from act_iace.training.run_lock import LOCK_FILE, RunLock
+
+    with RunLock(run_dir):
+        for entry in run_dir.iterdir():
+            if entry.name == LOCK_FILE:
+                continue
+            shutil.rmtree(entry) if entry.is_dir() and not entry.is_symlink() else entry.unlink()
 
 
 def commands(cell: Cell, todo: str | Plan, python: str = sys.executable) -> list[list[str]]:
@@ -376,6 +400,8 @@ class _DemoLock:
 
 def describe(cell: Cell, p: Plan) -> str:
     parts = [p.note] if p.note else []
+    if p.restart:
+        parts.append(f"{cell.run_dir} stopped before its first checkpoint: cleared, trained from the start")
     if p.record and cell.demos is not None:
         parts.append(
             f"record {cell.demos.missing()} of {cell.demos.episodes} demos into {cell.demos.directory}"
@@ -394,6 +420,8 @@ def run_cell(cell: Cell, repo_root: Path, dry_run: bool = False, log: Callable[[
     log(describe(cell, p))
     cmds = commands(cell, p)
     modes = iter(p.evaluate)
+    if p.restart and not dry_run:
+        clear_run_dir(cell.run_dir)
     for cmd in cmds:
         log("  $ " + shlex.join(cmd))
         if dry_run:

@@ -30,7 +30,9 @@ def test_plan_follows_run_state(tmp_path, make_run):
     run = make_run(tmp_path, "act", "lift_board", 0, None, status="running", name="x")
     (cell.run_dir).parent.mkdir(parents=True, exist_ok=True)
     run.rename(cell.run_dir)
-    assert plan(cell).action == "resume"
+    assert (plan(cell).action, plan(cell).restart) == ("train", True)  # killed before its first checkpoint
+    (cell.run_dir / "checkpoints" / "last").mkdir(parents=True)
+    assert (plan(cell).action, plan(cell).restart) == ("resume", False)
     (cell.run_dir / "run.json").write_text(json.dumps({"model": "act", "task": "lift_board", "seed": 0,
                                                        "status": "complete"}))  # fmt: skip
     assert plan(cell).action == "eval"
@@ -136,11 +138,30 @@ def test_trained_run_without_its_checkpoint_is_an_error(tmp_path):
 def test_started_run_resumes_and_evaluates_every_mode(tmp_path):
     cell = grid_cell(tmp_path)
     write_cell_dir(cell.run_dir, run={**RUN, "status": "running"})
+    (cell.run_dir / "checkpoints" / "last").mkdir(parents=True)
     p = plan(cell)
     assert p.action == "resume" and [m.tag for m in p.evaluate] == ["chunk25", "ensemble"]
     train, chunk, ens = commands(cell, p, python="py")
     assert train[-1] == f"resume={cell.run_dir}" and "train=cpu" in train
     assert chunk[5:8] == ["mode=chunk", "chunk_steps=25", "fresh=true"] and "mode=ensemble" in ens
+
+
+def test_a_run_killed_before_its_first_checkpoint_is_cleared_and_trained_again(tmp_path):
+    from act_iace.training.run_lock import LOCK_FILE, RunLock, RunLockedError
+
+    cell = grid_cell(tmp_path)
+    write_cell_dir(cell.run_dir, run={**RUN, "status": "running"})
+    (cell.run_dir / "train.log").write_text("started\n")
+    (cell.run_dir / "tb").mkdir()
+    p = plan(cell)
+    assert p.action == "train" and p.restart and "resume=" not in " ".join(commands(cell, p)[0])
+    assert "stopped before its first checkpoint" in cells.describe(cell, p)
+    with RunLock(cell.run_dir), pytest.raises(RunLockedError, match="in use"):
+        cells.clear_run_dir(cell.run_dir)  # a live owner: nothing is removed
+    assert (cell.run_dir / "run.json").is_file()
+    cells.clear_run_dir(cell.run_dir)
+    assert [e.name for e in cell.run_dir.iterdir()] == [LOCK_FILE]
+    assert plan(cell).action == "train" and not plan(cell).restart
 
 
 def test_demos_are_recorded_only_when_some_are_missing(tmp_path):
