@@ -7,7 +7,9 @@
 Cell = mean over training seeds of the per-seed success rate (%), with the Wilson 95% interval of the
 episode counts pooled over seeds. A cell with no evaluated run is shown as missing ("—"), never as 0.
 `--mode TAG` reads each run's `eval/eval_results_<TAG>.json` (a run without one is missing); without it,
-the primary `eval/eval_results.json`. The caption names the execution the results record. A directory
+the primary `eval/eval_results.json`. The caption names the execution the results record and the training
+precision of the runs (run.json `precision`: bf16 or fp32 depends on the CPU, so a grid run on several
+machines can mix them; the caption then names which runs used which). A directory
 given as `LABEL=DIR` shows its models as `<model>[LABEL]` rows (act_iace.evaluation.runs.load_sources).
 """
 
@@ -42,6 +44,7 @@ TASK_ORDER = (
 KIND_ORDER = ("async", "sync", "anchor", "unknown")
 KIND_TITLES = {"async": "Asynchronous tasks", "sync": "Synchronous tasks", "anchor": "Anchor tasks (ACT sim)"}
 MISSING = "—"
+UNRECORDED = "precision not recorded"  # a run.json without "precision" (runs from before it was written)
 SUCCESS = "success"  # the extra column when overall success is not simply the last stage
 
 
@@ -63,6 +66,7 @@ class ResultsTable:
     problems: list[str] = field(default_factory=list)
     executions: list[str] = field(default_factory=list)  # execution_label of every result used
     mode: str | None = None  # the results file read: eval_results_<mode>.json (None: eval_results.json)
+    precisions: dict[str, list[str]] = field(default_factory=dict)  # run.json precision -> "model/task sN"
 
     def cell(self, model: str, task: str, column: str) -> CellStats | None:
         return self.cells.get((model, task, column))
@@ -78,8 +82,21 @@ class ResultsTable:
             f"({', '.join(map(str, self.seeds))}) of {span(self.episodes)} evaluation episodes each "
             f"(checkpoint: {', '.join(self.checkpoints) or MISSING}; execution: "
             f"{'; '.join(self.executions) or 'unknown'}, from {source}); [95% Wilson interval from the "
-            f"episodes pooled over seeds]. {missing} = not evaluated."
+            f"episodes pooled over seeds]{self.precision_note()}. {missing} = not evaluated."
         )
+
+    def precision_note(self) -> str:
+        """The caption's "; trained in bf16"; when runs differ, the most common precision with its count and
+        each other with the runs that used it (or their count, beyond four). Empty if none is recorded."""
+        if set(self.precisions) <= {UNRECORDED}:
+            return ""
+        if len(self.precisions) == 1:
+            return f"; trained in {next(iter(self.precisions))}"
+        parts = []
+        for prec, runs in sorted(self.precisions.items(), key=lambda kv: (-len(kv[1]), kv[0])):
+            named = ", ".join(runs) if len(runs) <= 4 else f"{len(runs)} runs"
+            parts.append(f"{prec} ({named})" if parts else f"{prec} ({len(runs)} runs)")
+        return "; trained in " + ", ".join(parts)
 
 
 def execution_label(raw: dict) -> str:
@@ -112,6 +129,7 @@ def build_table(
     `mode` only labels the caption: the records were loaded with it (act_iace.evaluation.runs)."""
     problems: list[str] = []
     results: list[tuple[str, EvalResult]] = []
+    precision_of: dict[str, str] = {}  # result path -> run.json "precision" (UNRECORDED if absent)
     for rec in records:
         if isinstance(rec, EvalResult):
             results.append(("(given)", rec))
@@ -124,6 +142,8 @@ def build_table(
         if rec.status not in (None, "complete"):  # e.g. a run stopped at a time limit: used, but said
             problems.append(f"{rec.path}: evaluated although run.json status is {rec.status!r}")
         results.append((str(rec.path), rec.result))
+        if rec.run is not None:
+            precision_of[str(rec.path)] = str(rec.run.get("precision") or UNRECORDED)
     if checkpoint is not None:
         results = [(p, r) for p, r in results if r.checkpoint == checkpoint]
 
@@ -131,6 +151,7 @@ def build_table(
     for path, r in results:
         by_key[(r.model, r.task, r.seed)].append((path, r))
     kept: list[EvalResult] = []
+    path_of: dict[int, str] = {}  # id(result) -> its path, for the precision of the runs used
     for (model, task, seed), group in sorted(by_key.items()):
         if len(group) > 1:  # which one is right is not ours to guess
             paths = ", ".join(p for p, _ in group)
@@ -140,6 +161,7 @@ def build_table(
             )
             continue
         kept.append(group[0][1])
+        path_of[id(group[0][1])] = group[0][0]
 
     stages_of: dict[str, list[str]] = {}
     kind_of: dict[str, str] = {}
@@ -165,6 +187,10 @@ def build_table(
     kind_rank = {k: i for i, k in enumerate(KIND_ORDER)}
     tasks.sort(key=lambda t: kind_rank.get(t.kind, len(kind_rank)))  # stable: keeps TASK_ORDER within
 
+    precisions: dict[str, list[str]] = defaultdict(list)
+    for r in usable:
+        if path_of.get(id(r)) in precision_of:
+            precisions[precision_of[path_of[id(r)]]].append(f"{r.model}/{r.task} s{r.seed}")
     cells: dict[tuple[str, str, str], CellStats] = {}
     grouped: dict[tuple[str, str], list[EvalResult]] = defaultdict(list)
     for r in usable:
@@ -184,6 +210,7 @@ def build_table(
         problems=problems,
         executions=sorted({execution_label(r.raw) for r in usable}),
         mode=mode,
+        precisions=dict(precisions),
     )
 
 

@@ -170,3 +170,19 @@ def test_labelled_directory_is_a_variant_row(tmp_path, make_run, capsys):
     assert rows[:3] == ["| act", "| iace_single", "| iace_split"] and rows[3] == "| iace_split[capmatch]"
     assert main([str(tmp_path / "cpu"), str(tmp_path / "cap")]) == 0  # unlabelled: the same cell twice
     assert "2 evaluated runs" in capsys.readouterr().err
+
+
+def test_caption_names_the_training_precision_and_which_runs_differ(tmp_path, make_run):
+    runs = [("act", 0, "bf16"), ("iace_single", 0, "bf16"), ("iace_split", 0, "bf16"), ("act", 1, "fp32")]
+    for model, seed, precision in runs:
+        d = make_run(tmp_path, model, "lift_board", seed, {"grasp": 5, "lift": 3}, kind="sync")
+        run = json.loads((d / "run.json").read_text())
+        (d / "run.json").write_text(json.dumps({**run, "precision": precision}))
+    caption = build_table(find_runs(tmp_path)).caption()
+    assert "; trained in bf16 (3 runs), fp32 (act/lift_board s1)." in caption
+    same = build_table([r for r in find_runs(tmp_path) if r.run["precision"] == "bf16"]).caption()
+    assert "; trained in bf16." in same and "fp32" not in same
+
+
+def test_caption_is_silent_about_precision_when_no_run_records_it(outputs):
+    assert "trained in" not in build_table(find_runs(outputs)).caption()
