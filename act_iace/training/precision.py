@@ -29,6 +29,19 @@ def cpu_bf16_flags(cpuinfo: str | None = None) -> list[str]:
     return [f for f in BF16_CPU_FLAGS if f in flags]
 
 
+def cpu_name(cpuinfo: str | None = None) -> str | None:
+    """The CPU's model name and its bf16 flags (from /proc/cpuinfo, or the text given), e.g.
+    "AMD EPYC, no bf16 units" or "Intel(R) Xeon(R) Platinum 8481C, amx_bf16 avx512_bf16"; None if unknown."""
+    if cpuinfo is None:
+        path = Path("/proc/cpuinfo")
+        cpuinfo = path.read_text() if path.is_file() else ""
+    for line in cpuinfo.splitlines():
+        if line.startswith("model name"):
+            flags = cpu_bf16_flags(cpuinfo)
+            return f"{line.split(':', 1)[1].strip()}, {' '.join(flags) if flags else 'no bf16 units'}"
+    return None
+
+
 def training_precision(device: torch.device, amp: bool) -> str:
     """ "bf16" or "fp32": what a step on `device` runs in when `train.amp` is `amp`."""
     if not amp:

@@ -15,6 +15,7 @@ from act_iace.provenance import source_revision
 from act_iace.training.checkpoint import recover_interrupted_swaps
 from act_iace.training.distributed import init_distributed, shutdown_distributed
 from act_iace.training.hooks import CheckpointHook
+from act_iace.training.precision import cpu_name
 from act_iace.training.run_config import RunConfig
 from act_iace.training.run_dir import RunDir
 from act_iace.training.run_lock import RunLock
@@ -60,8 +61,10 @@ def run(cfg: RunConfig, run_dir: str | Path, hooks: Sequence[CheckpointHook] = (
                 atomic_write_text(rd.root / "config.yaml", OmegaConf.to_yaml(OmegaConf.create(saved)))
                 info["started"] = time.strftime("%Y-%m-%dT%H:%M:%S%z")
                 info["code"] = source_revision()  # the commit that trained it (None outside a checkout)
+                info["cpu"] = cpu_name()  # and its bf16 units: what decides "precision" and most of the speed
             else:
                 info["code_at_resume"] = source_revision()
+                info["cpu_at_resume"] = cpu_name()
             rd.write_run_json("running", **info)
         trainer = Trainer(cfg, rd, ctx, hooks)
         if ctx.is_main:
@@ -83,6 +86,7 @@ def run(cfg: RunConfig, run_dir: str | Path, hooks: Sequence[CheckpointHook] = (
                 epoch=summary["epoch"],
                 best_step=summary["best_step"],
                 best_val_loss=_finite_or_none(summary["best_val_loss"]),
+                train_wall_s=summary["train_wall_s"],  # inside fit(), summed over resumes
                 error=None,
             )
         return summary

@@ -333,7 +333,13 @@ class Trainer:
             p.best_step = p.step
             self.save_best()
         self.logger.close()
-        return {"step": p.step, "epoch": p.epoch, "best_step": p.best_step, "best_val_loss": p.best_val}
+        return {
+            "step": p.step,
+            "epoch": p.epoch,
+            "best_step": p.best_step,
+            "best_val_loss": p.best_val,
+            "train_wall_s": round(p.train_wall_s, 2),
+        }
 
     def _due(self, every: int, epoch_end: bool, final: bool) -> bool:
         return final or (every > 0 and self.progress.step % every == 0) or (every == 0 and epoch_end)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import torch
 
 from act_iace.training import precision
-from act_iace.training.precision import cpu_bf16_flags, training_precision
+from act_iace.training.precision import cpu_bf16_flags, cpu_name, training_precision
 
 AMX = "processor\t: 0\nflags\t\t: fpu sse avx512f avx512_bf16 amx_bf16 amx_tile\n"
 EPYC = "processor\t: 0\nflags\t\t: fpu sse avx2 avx512f\n"
@@ -15,6 +15,13 @@ def test_cpu_bf16_flags_read_cpuinfo() -> None:
     assert cpu_bf16_flags(AMX) == ["amx_bf16", "avx512_bf16"]
     assert cpu_bf16_flags(EPYC) == []
     assert cpu_bf16_flags("") == []
+
+
+def test_cpu_name_says_the_model_and_its_bf16_units() -> None:
+    amx = AMX.replace("flags", "model name\t: Intel(R) Xeon(R) Platinum 8481C CPU @ 2.70GHz\nflags")
+    assert cpu_name(amx) == "Intel(R) Xeon(R) Platinum 8481C CPU @ 2.70GHz, amx_bf16 avx512_bf16"
+    assert cpu_name("model name\t: AMD EPYC\n" + EPYC) == "AMD EPYC, no bf16 units"
+    assert cpu_name(EPYC) is None
 
 
 def test_training_precision_falls_back_to_fp32_without_bf16_units(monkeypatch) -> None:

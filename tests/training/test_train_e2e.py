@@ -18,6 +18,7 @@ from act_iace.training import run_config_from_dict
 from act_iace.training.checkpoint import read_train_state
 from act_iace.training.data_setup import build_data
 from act_iace.training.feature_cache import FeatureCache
+from act_iace.training.precision import cpu_name
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -134,7 +135,10 @@ def test_snapshots_keep_the_policy_and_its_training_time(tiny_dataset: Path, tmp
     assert [t["step"] for t in times] == [3, 6, 7]
     assert 0 < times[0]["train_wall_s"] <= times[1]["train_wall_s"] <= times[2]["train_wall_s"]
     assert times[0]["precision"] in ("bf16", "fp32")
-    assert read_json(run / "run.json")["precision"] == "fp32"  # the smoke profile has amp off
+    info = read_json(run / "run.json")
+    assert info["precision"] == "fp32"  # the smoke profile has amp off
+    assert info["train_wall_s"] == times[-1]["train_wall_s"]  # run.json keeps the whole training time
+    assert info["cpu"] == cpu_name()  # the machine that decided the precision
     final, last = (
         Policy.load(snaps[-1]).model.state_dict(),
         Policy.load(run / "checkpoints/last").model.state_dict(),

@@ -1,0 +1,157 @@
+"""What each run cost: training precision, seconds per step, training wall time, evaluation minutes.
+
+    python -m act_iace.evaluation.costs results/cpu [--format md|json]
+
+Per run: `precision` and the machine from run.json (`cpu`, its model name and bf16 units, for runs
+trained since it is recorded; else `host`); the median seconds per training step from `metrics.jsonl`
+(the trainer logs a row every `log_every_steps` with a wall-clock `time`: a median over those intervals
+is robust to validation, checkpoints and short bursts of load); the training wall time, run.json's
+`train_wall_s` when the run recorded it, else an estimate from metrics.jsonl (marked `~`: the sum of the
+logged intervals, each capped at 3x the median, so the downtime between a kill and its resume is left
+out); and per evaluation mode the minutes its episodes took (`episodes / episodes_per_min` of each
+`eval/eval_results_<mode>.json`). The last row sums them: the wall time the runs took on their machines.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+from act_iace.evaluation.curves import METRICS_FILE
+from act_iace.evaluation.runs import RunRecord, load_sources, parse_sources
+from act_iace.evaluation.table import MODEL_ORDER, TASK_ORDER
+from act_iace.user_errors import UserError, run_main
+
+CAP = 3.0  # an interval longer than CAP x the median counts as CAP x the median (a pause, not training)
+
+
+@dataclass
+class RunCost:
+    name: str  # model/task sN
+    precision: str | None
+    host: str | None
+    cpu: str | None  # run.json "cpu" (model name and bf16 units), from runs trained since it was recorded
+    steps: int | None
+    s_per_step: float | None  # median over the logged intervals
+    train_min: float | None
+    train_estimated: bool  # True: from metrics.jsonl, not run.json's train_wall_s
+    eval_min: dict[str, float] = field(default_factory=dict)  # mode tag -> minutes
+
+
+def step_intervals(path: Path) -> list[tuple[int, float]]:
+    """(steps, seconds) between consecutive logged training rows whose step increases."""
+    rows = []
+    for i, line in enumerate(path.read_text().splitlines(), 1):
+        if not line.strip():
+            continue
+        try:
+            row = json.loads(line)
+        except json.JSONDecodeError as e:
+            raise UserError(f"{path}: line {i}: not JSON ({e.msg})") from None
+        if isinstance(row, dict) and "train/loss" in row and "time" in row and "step" in row:
+            rows.append((int(row["step"]), float(row["time"])))
+    return [(b[0] - a[0], b[1] - a[1]) for a, b in zip(rows, rows[1:]) if b[0] > a[0] and b[1] >= a[1]]
+
+
+def estimate_train_s(intervals: Sequence[tuple[int, float]]) -> tuple[float | None, float | None]:
+    """(median s/step, estimated training seconds) from the logged intervals; (None, None) if none."""
+    if not intervals:
+        return None, None
+    median = statistics.median(dt / n for n, dt in intervals)
+    return median, sum(min(dt, CAP * median * n) for n, dt in intervals)
+
+
+def eval_minutes(run_dir: Path) -> dict[str, float]:
+    out = {}
+    for f in sorted((run_dir / "eval").glob("eval_results_*.json")):
+        doc = json.loads(f.read_text())
+        rate = doc.get("episodes_per_min")
+        if isinstance(rate, (int, float)) and rate > 0 and isinstance(doc.get("episodes"), int):
+            out[f.stem.removeprefix("eval_results_")] = doc["episodes"] / rate
+    return out
+
+
+def run_cost(rec: RunRecord) -> RunCost:
+    run = rec.run or {}
+    model = rec.result.model if rec.result is not None else run.get("model")
+    name = f"{model}/{run.get('task')} s{run.get('seed')}"
+    metrics = rec.path / METRICS_FILE
+    median, estimate = estimate_train_s(step_intervals(metrics)) if metrics.is_file() else (None, None)
+    wall = run.get("train_wall_s")
+    recorded = isinstance(wall, (int, float))
+    train_s = float(wall) if recorded else estimate
+    return RunCost(
+        name=name,
+        precision=run.get("precision"),
+        host=run.get("host"),
+        cpu=run.get("cpu"),
+        steps=run.get("step"),
+        s_per_step=median,
+        train_min=None if train_s is None else train_s / 60,
+        train_estimated=not recorded and train_s is not None,
+        eval_min=eval_minutes(rec.path),
+    )
+
+
+def _order(c: RunCost) -> tuple:
+    model, _, rest = c.name.partition("/")
+    task, _, seed = rest.rpartition(" s")
+    base = model.split("[", 1)[0]
+    rank = MODEL_ORDER.index(base) if base in MODEL_ORDER else len(MODEL_ORDER)
+    trank = TASK_ORDER.index(task) if task in TASK_ORDER else len(TASK_ORDER)
+    return (seed, trank, rank, model)
+
+
+def to_markdown(costs: Sequence[RunCost]) -> str:
+    modes = sorted({m for c in costs for m in c.eval_min})
+    head = ["run", "precision", "machine", "steps", "s/step (median)", "training (min)"] + [
+        f"eval {m} (min)" for m in modes
+    ]
+    lines = ["| " + " | ".join(head) + " |", "|---|---|---|" + "---:|" * (len(head) - 3)]
+
+    def num(v: float | None, fmt: str = "{:.1f}") -> str:
+        return "—" if v is None else fmt.format(v)
+
+    for c in costs:
+        train = num(c.train_min)
+        machine = c.cpu or c.host or "—"
+        row = [c.name, c.precision or "—", machine, num(c.steps, "{}"), num(c.s_per_step, "{:.3f}")]
+        row += [("~" if c.train_estimated else "") + train] + [num(c.eval_min.get(m)) for m in modes]
+        lines.append("| " + " | ".join(row) + " |")
+    total_train = sum(c.train_min or 0.0 for c in costs)
+    totals = [sum(c.eval_min.get(m, 0.0) for c in costs) for m in modes]
+    lines.append(
+        "| **total** | | | | | "
+        + " | ".join(f"{v:.1f}" for v in [total_train, *totals])
+        + f" |\n\n{len(costs)} runs: {(total_train + sum(totals)) / 60:.1f} h of training and evaluation"
+        + " (recording demos not included; `~`: estimated from metrics.jsonl)."
+    )
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(
+        prog="python -m act_iace.evaluation.costs", description=__doc__.splitlines()[0]
+    )
+    ap.add_argument("outputs", nargs="+", help="directories holding run directories; LABEL=DIR for a variant")
+    ap.add_argument("--format", choices=["md", "json"], default="md")
+    args = ap.parse_args(argv)
+    sources = parse_sources(args.outputs)
+    records = [r for r in load_sources(sources) if r.run is not None]
+    if not records:
+        raise UserError(f"{', '.join(str(d) for _, d in sources)}: no run directories (no run.json below it)")
+    costs = sorted((run_cost(r) for r in records), key=_order)
+    if args.format == "json":
+        print(json.dumps([asdict(c) for c in costs], indent=1))
+    else:
+        sys.stdout.write(to_markdown(costs))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(run_main(main, "costs"))

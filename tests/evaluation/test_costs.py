@@ -1,0 +1,72 @@
+import json
+
+import pytest
+
+from act_iace.evaluation.costs import estimate_train_s, main, run_cost, step_intervals
+from act_iace.evaluation.runs import find_runs, load_run
+from act_iace.user_errors import UserError
+
+
+def write_metrics(run_dir, times):
+    """A training row every 20 steps at the given wall-clock times, and a validation row between."""
+    rows = [{"step": 20 * (i + 1), "time": t, "train/loss": 1.0} for i, t in enumerate(times)]
+    rows.insert(2, {"step": 40, "time": times[1] + 0.5, "val/l1": 0.1})
+    (run_dir / "metrics.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+
+
+def write_eval(run_dir, tag, episodes, per_min):
+    doc = json.loads((run_dir / "eval" / "eval_results.json").read_text())
+    doc.update(episodes=episodes, episodes_per_min=per_min)
+    (run_dir / "eval" / f"eval_results_{tag}.json").write_text(json.dumps(doc))
+
+
+@pytest.fixture
+def run(tmp_path, make_run):
+    d = make_run(tmp_path, "act", "lift_board", 0, {"grasp": 5, "lift": 3}, kind="sync")
+    # 10 s per 20 steps, then a 1000 s pause (a kill and a resume), then 12 s per 20 steps
+    write_metrics(d, [0, 10, 20, 30, 40, 1040, 1052, 1064])
+    write_eval(d, "chunk25", 50, 25.0)
+    write_eval(d, "ensemble", 50, 10.0)
+    info = json.loads((d / "run.json").read_text())
+    (d / "run.json").write_text(json.dumps({**info, "precision": "fp32", "host": "vm", "step": 140}))
+    return d
+
+
+def test_median_step_time_and_the_pause_is_capped(run):
+    intervals = step_intervals(run / "metrics.jsonl")
+    assert intervals == [(20, 10), (20, 10), (20, 10), (20, 10), (20, 1000), (20, 12), (20, 12)]
+    median, seconds = estimate_train_s(intervals)
+    assert median == pytest.approx(0.5)  # 10 s / 20 steps
+    assert seconds == pytest.approx(10 * 4 + 30 + 12 * 2)  # the 1000 s gap counts as 3 x 0.5 x 20
+
+
+def test_recorded_training_time_wins_over_the_estimate(run):
+    cost = run_cost(load_run(run))
+    assert cost.train_estimated and cost.train_min == pytest.approx(94 / 60)
+    assert cost.eval_min == {"chunk25": pytest.approx(2.0), "ensemble": pytest.approx(5.0)}
+    info = json.loads((run / "run.json").read_text())
+    (run / "run.json").write_text(json.dumps({**info, "train_wall_s": 600.0}))
+    cost = run_cost(load_run(run))
+    assert not cost.train_estimated and cost.train_min == pytest.approx(10.0)
+
+
+def test_markdown_has_a_row_per_run_and_the_total(run, tmp_path, capsys):
+    assert main([str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "| act/lift_board s0 | fp32 | vm | 140 | 0.500 | ~1.6 | 2.0 | 5.0 |" in out
+    assert "1 runs: 0.1 h of training and evaluation" in out
+    assert main([str(tmp_path), "--format", "json"]) == 0
+    assert json.loads(capsys.readouterr().out)[0]["s_per_step"] == pytest.approx(0.5)
+
+
+def test_no_runs_is_one_line(tmp_path):
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(UserError, match="no run directories"):
+        main([str(tmp_path / "empty")])
+
+
+def test_a_malformed_metrics_line_names_the_file(run):
+    with (run / "metrics.jsonl").open("a") as f:
+        f.write("{oops\n")
+    with pytest.raises(UserError, match=r"metrics\.jsonl: line 10: not JSON"):
+        run_cost(find_runs(run.parent)[0])
