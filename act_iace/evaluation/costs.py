@@ -22,7 +22,7 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-from act_iace.evaluation.curves import METRICS_FILE
+from act_iace.evaluation.curves import METRICS_FILE, metrics_rows
 from act_iace.evaluation.runs import RunRecord, load_sources, parse_sources
 from act_iace.evaluation.table import MODEL_ORDER, TASK_ORDER
 from act_iace.user_errors import UserError, run_main
@@ -45,16 +45,11 @@ class RunCost:
 
 def step_intervals(path: Path) -> list[tuple[int, float]]:
     """(steps, seconds) between consecutive logged training rows whose step increases."""
-    rows = []
-    for i, line in enumerate(path.read_text().splitlines(), 1):
-        if not line.strip():
-            continue
-        try:
-            row = json.loads(line)
-        except json.JSONDecodeError as e:
-            raise UserError(f"{path}: line {i}: not JSON ({e.msg})") from None
-        if isinstance(row, dict) and "train/loss" in row and "time" in row and "step" in row:
-            rows.append((int(row["step"]), float(row["time"])))
+    rows = [
+        (row["step"], float(row["time"]))
+        for _, row in metrics_rows(path)
+        if "train/loss" in row and "time" in row
+    ]
     return [(b[0] - a[0], b[1] - a[1]) for a, b in zip(rows, rows[1:]) if b[0] > a[0] and b[1] >= a[1]]
 
 

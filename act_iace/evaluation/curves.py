@@ -17,7 +17,7 @@ import json
 import math
 import sys
 from collections import defaultdict
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -38,11 +38,9 @@ class Curve:
     values: list[float]
 
 
-def read_curve(path: Path, metric: str) -> tuple[list[int], list[float]]:
-    """(steps, values) of `metric` in one metrics.jsonl, in file order; a malformed line is a UserError
-    naming the file and line. Non-finite values are kept (a diverged run shows as a gap, not as a fit)."""
-    steps: list[int] = []
-    values: list[float] = []
+def metrics_rows(path: Path) -> Iterator[tuple[int, dict[str, Any]]]:
+    """(line number, row) of every non-empty line of a metrics.jsonl; a line that is not a JSON object with
+    an integer 'step' is a UserError naming the file and line."""
     for i, line in enumerate(path.read_text().splitlines(), 1):
         if not line.strip():
             continue
@@ -52,6 +50,15 @@ def read_curve(path: Path, metric: str) -> tuple[list[int], list[float]]:
             raise UserError(f"{path}: line {i}: not JSON ({e.msg})") from None
         if not isinstance(row, dict) or not isinstance(row.get("step"), int):
             raise UserError(f"{path}: line {i}: expected an object with an integer 'step'")
+        yield i, row
+
+
+def read_curve(path: Path, metric: str) -> tuple[list[int], list[float]]:
+    """(steps, values) of `metric` in one metrics.jsonl, in file order (see `metrics_rows` for errors).
+    Non-finite values are kept (a diverged run shows as a gap, not as a fit)."""
+    steps: list[int] = []
+    values: list[float] = []
+    for i, row in metrics_rows(path):
         if metric in row:
             value = row[metric]
             if not isinstance(value, (int, float)) or isinstance(value, bool):
