@@ -5,6 +5,8 @@
 #     text_representation:
 #       extension: .py
 #       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.8
 #   kernelspec:
 #     display_name: Python 3 (ipykernel)
 #     language: python
@@ -25,6 +27,8 @@ from pathlib import Path
 from IPython.display import Markdown, display
 
 from act_iace.evaluation.attention import attention_for_run, pick_attention_run
+from act_iace.evaluation.curves import curves_figure, load_curves
+from act_iace.evaluation.curves import to_markdown as curves_markdown
 from act_iace.evaluation.plots import attention_figure, success_bars
 from act_iace.evaluation.runs import find_runs
 from act_iace.evaluation.table import build_table, to_markdown
@@ -48,6 +52,17 @@ display(Markdown(to_markdown(table)))
 # %%
 if table.tasks:
     axes = success_bars(table)
+
+# %% [markdown]
+# ## Learning curves: validation L1 against the training step, a panel per task
+
+# %%
+curves, skipped = load_curves(runs, "val/l1")
+if curves:
+    fig = curves_figure(curves, "val/l1", log_y=True)
+    display(Markdown(curves_markdown(curves, "val/l1")))
+else:
+    print("no run with val/l1 in its metrics.jsonl under", OUTPUTS)
 
 # %% [markdown]
 # ## IACE attention between the two arms' tokens

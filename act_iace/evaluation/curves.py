@@ -133,9 +133,6 @@ def to_markdown(curves: Sequence[Curve], metric: str) -> str:
 
 def curves_figure(curves: Sequence[Curve], metric: str, smooth_n: int = 1, log_y: bool = False) -> Any:
     """A matplotlib Figure: a panel per task, a colour per model, a line style per seed."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
     tasks = ordered({c.task for c in curves}, TASK_ORDER)
@@ -195,6 +192,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.format == "md":
         sys.stdout.write(to_markdown(curves, args.metric))
     if args.out is not None:
+        import matplotlib
+
+        matplotlib.use("Agg")  # a file, never a window (a notebook calls curves_figure with its own backend)
         fig = curves_figure(curves, args.metric, args.smooth, args.log_y)
         args.out.parent.mkdir(parents=True, exist_ok=True)
         tmp = args.out.with_name(args.out.stem + ".tmp" + args.out.suffix)

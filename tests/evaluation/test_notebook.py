@@ -1,5 +1,6 @@
 """The results notebook executes on fixture runs (real tiny checkpoint + synthetic eval results)."""
 
+import json
 from pathlib import Path
 
 import nbformat
@@ -15,7 +16,9 @@ def test_results_notebook_runs(tmp_path, monkeypatch, make_run, make_policy_run)
     run = make_policy_run(outputs)
     evaluate(run, EvalSettings(episodes=1, max_steps=3, workers=1, videos=0), log=lambda *_: None)
     make_run(outputs, "act", "handover_can", 0, {"grasp": 20, "handover": 15, "place": 10})
-    make_run(outputs, "act", "lift_board", 1, {"grasp": 3, "lift": 1}, kind="sync", episodes=5)
+    lifted = make_run(outputs, "act", "lift_board", 1, {"grasp": 3, "lift": 1}, kind="sync", episodes=5)
+    rows = [{"step": 500, "val/l1": 0.2}, {"step": 1000, "val/l1": 0.1}]
+    (lifted / "metrics.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
     monkeypatch.setenv("ACT_IACE_OUTPUTS", str(outputs))
     nb = nbformat.read(ROOT / "notebooks" / "results.ipynb", as_version=4)
     NotebookClient(
@@ -30,4 +33,5 @@ def test_results_notebook_runs(tmp_path, monkeypatch, make_run, make_policy_run)
     images = [
         o for c in nb.cells if c.cell_type == "code" for o in c.outputs if "image/png" in o.get("data", {})
     ]
-    assert len(images) == 2  # the bar chart and the attention picture
+    assert "| `act` | 0.1 (s1 0.1) |" in text  # the curves' last values
+    assert len(images) == 3  # the bar chart, the learning curves and the attention picture
