@@ -23,7 +23,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from act_iace.evaluation.curves import METRICS_FILE, metrics_rows
-from act_iace.evaluation.runs import RunRecord, load_sources, parse_sources
+from act_iace.evaluation.runs import RunRecord, base_model, load_sources, parse_sources
 from act_iace.evaluation.table import MODEL_ORDER, TASK_ORDER
 from act_iace.user_errors import UserError, run_main
 
@@ -93,13 +93,14 @@ def run_cost(rec: RunRecord) -> RunCost:
     )
 
 
-def _order(c: RunCost) -> tuple:
-    model, _, rest = c.name.partition("/")
-    task, _, seed = rest.rpartition(" s")
-    base = model.split("[", 1)[0]
-    rank = MODEL_ORDER.index(base) if base in MODEL_ORDER else len(MODEL_ORDER)
+def _order(rec: RunRecord) -> tuple:
+    """Seed-major, then the table's task and model order (a variant right after its base model)."""
+    run = rec.run or {}
+    model = rec.result.model if rec.result is not None else str(run.get("model"))
+    task, seed = str(run.get("task")), run.get("seed")
     trank = TASK_ORDER.index(task) if task in TASK_ORDER else len(TASK_ORDER)
-    return (seed, trank, rank, model)
+    mrank = MODEL_ORDER.index(base_model(model)) if base_model(model) in MODEL_ORDER else len(MODEL_ORDER)
+    return (str(seed), trank, task, mrank, model)
 
 
 def to_markdown(costs: Sequence[RunCost]) -> str:
@@ -140,7 +141,7 @@ def main(argv: list[str] | None = None) -> int:
     records = [r for r in load_sources(sources) if r.run is not None]
     if not records:
         raise UserError(f"{', '.join(str(d) for _, d in sources)}: no run directories (no run.json below it)")
-    costs = sorted((run_cost(r) for r in records), key=_order)
+    costs = [run_cost(r) for r in sorted(records, key=_order)]
     if args.format == "json":
         print(json.dumps([asdict(c) for c in costs], indent=1))
     else:

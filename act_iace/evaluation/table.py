@@ -128,11 +128,10 @@ def build_table(
     """Group results by (model, task) cell; problems (bad runs, duplicates, stage mismatch) are listed.
     `mode` only labels the caption: the records were loaded with it (act_iace.evaluation.runs)."""
     problems: list[str] = []
-    results: list[tuple[str, EvalResult]] = []
-    precision_of: dict[str, str] = {}  # result path -> run.json "precision" (UNRECORDED if absent)
+    results: list[tuple[str, EvalResult, str | None]] = []  # (path, result, run.json precision)
     for rec in records:
         if isinstance(rec, EvalResult):
-            results.append(("(given)", rec))
+            results.append(("(given)", rec, None))
             continue
         problems.extend(rec.problems)
         if rec.result is None:
@@ -141,27 +140,28 @@ def build_table(
             continue
         if rec.status not in (None, "complete"):  # e.g. a run stopped at a time limit: used, but said
             problems.append(f"{rec.path}: evaluated although run.json status is {rec.status!r}")
-        results.append((str(rec.path), rec.result))
-        if rec.run is not None:
-            precision_of[str(rec.path)] = str(rec.run.get("precision") or UNRECORDED)
+        precision = None if rec.run is None else str(rec.run.get("precision") or UNRECORDED)
+        results.append((str(rec.path), rec.result, precision))
     if checkpoint is not None:
-        results = [(p, r) for p, r in results if r.checkpoint == checkpoint]
+        results = [x for x in results if x[1].checkpoint == checkpoint]
 
-    by_key: dict[tuple[str, str, int], list[tuple[str, EvalResult]]] = defaultdict(list)
-    for path, r in results:
-        by_key[(r.model, r.task, r.seed)].append((path, r))
+    by_key: dict[tuple[str, str, int], list[tuple[str, EvalResult, str | None]]] = defaultdict(list)
+    for x in results:
+        by_key[(x[1].model, x[1].task, x[1].seed)].append(x)
     kept: list[EvalResult] = []
-    path_of: dict[int, str] = {}  # id(result) -> its path, for the precision of the runs used
+    precision_of: dict[tuple[str, str, int], str] = {}  # (model, task, seed) of a kept run -> its precision
     for (model, task, seed), group in sorted(by_key.items()):
         if len(group) > 1:  # which one is right is not ours to guess
-            paths = ", ".join(p for p, _ in group)
+            paths = ", ".join(p for p, _, _ in group)
             problems.append(
                 f"{model}/{task} seed {seed}: {len(group)} evaluated runs ({paths}); all excluded "
                 "(a variant's directory can be labelled: LABEL=DIR)"
             )
             continue
-        kept.append(group[0][1])
-        path_of[id(group[0][1])] = group[0][0]
+        _, result, precision = group[0]
+        kept.append(result)
+        if precision is not None:
+            precision_of[(model, task, seed)] = precision
 
     stages_of: dict[str, list[str]] = {}
     kind_of: dict[str, str] = {}
@@ -189,8 +189,8 @@ def build_table(
 
     precisions: dict[str, list[str]] = defaultdict(list)
     for r in usable:
-        if path_of.get(id(r)) in precision_of:
-            precisions[precision_of[path_of[id(r)]]].append(f"{r.model}/{r.task} s{r.seed}")
+        if (r.model, r.task, r.seed) in precision_of:
+            precisions[precision_of[(r.model, r.task, r.seed)]].append(f"{r.model}/{r.task} s{r.seed}")
     cells: dict[tuple[str, str, str], CellStats] = {}
     grouped: dict[tuple[str, str], list[EvalResult]] = defaultdict(list)
     for r in usable:

@@ -16,11 +16,17 @@ import torch
 BF16_CPU_FLAGS = ("amx_bf16", "avx512_bf16")
 
 
+def _cpuinfo(text: str | None) -> str:
+    """`text`, or this machine's /proc/cpuinfo ("" where there is none)."""
+    if text is not None:
+        return text
+    path = Path("/proc/cpuinfo")
+    return path.read_text() if path.is_file() else ""
+
+
 def cpu_bf16_flags(cpuinfo: str | None = None) -> list[str]:
     """The bf16 feature flags of this CPU (from /proc/cpuinfo, or the text given), in BF16_CPU_FLAGS order."""
-    if cpuinfo is None:
-        path = Path("/proc/cpuinfo")
-        cpuinfo = path.read_text() if path.is_file() else ""
+    cpuinfo = _cpuinfo(cpuinfo)
     flags: set[str] = set()
     for line in cpuinfo.splitlines():
         if line.startswith("flags"):
@@ -32,9 +38,7 @@ def cpu_bf16_flags(cpuinfo: str | None = None) -> list[str]:
 def cpu_name(cpuinfo: str | None = None) -> str | None:
     """The CPU's model name and its bf16 flags (from /proc/cpuinfo, or the text given), e.g.
     "AMD EPYC, no bf16 units" or "Intel(R) Xeon(R) Platinum 8481C, amx_bf16 avx512_bf16"; None if unknown."""
-    if cpuinfo is None:
-        path = Path("/proc/cpuinfo")
-        cpuinfo = path.read_text() if path.is_file() else ""
+    cpuinfo = _cpuinfo(cpuinfo)
     for line in cpuinfo.splitlines():
         if line.startswith("model name"):
             flags = cpu_bf16_flags(cpuinfo)
