@@ -66,6 +66,14 @@ def test_capacity_matched_variant_has_its_own_directories(tmp_path):
     assert f"hydra.run.dir={tmp_path / 'outputs' / 'grid-capmatch' / 'iace_split_lift_board_s0'}" in r.stdout
 
 
+def test_capacity_matched_variant_is_one_task_with_three_seeds(tmp_path):
+    # the "at least one task with three seeds": 2 models x lift_board x seeds 0-2, seed-major
+    r = _grid("-m", "--config-name", "grid_capmatch", "dry_run=true", f"data={tmp_path / 'data'}", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr[-2000:]
+    plans = [(m, t, int(s)) for m, t, s, _ in PLAN.findall(r.stdout)]
+    assert plans == [(m, "lift_board", s) for s in (0, 1, 2) for m in ("iace_single", "iace_split")]
+
+
 def test_bad_grid_values_are_one_line_errors(tmp_path):
     r = _grid("eval_modes=[chunk:25,chunky]", "dry_run=true", cwd=tmp_path)
     assert r.returncode == 2 and r.stderr.strip().splitlines()[-1].startswith(
