@@ -68,7 +68,8 @@ def test_capacity_matched_variant_has_its_own_directories(tmp_path):
 
 def test_capacity_matched_variant_is_one_task_with_three_seeds(tmp_path):
     # the "at least one task with three seeds": 2 models x lift_board x seeds 0-2, seed-major
-    r = _grid("-m", "--config-name", "grid_capmatch", "dry_run=true", f"data={tmp_path / 'data'}", cwd=tmp_path)
+    data = f"data={tmp_path / 'data'}"
+    r = _grid("-m", "--config-name", "grid_capmatch", "dry_run=true", data, cwd=tmp_path)
     assert r.returncode == 0, r.stderr[-2000:]
     plans = [(m, t, int(s)) for m, t, s, _ in PLAN.findall(r.stdout)]
     assert plans == [(m, "lift_board", s) for s in (0, 1, 2) for m in ("iace_single", "iace_split")]
