@@ -31,7 +31,7 @@ from act_iace.evaluation.curves import curves_figure, load_curves
 from act_iace.evaluation.curves import to_markdown as curves_markdown
 from act_iace.evaluation.plots import attention_figure, success_bars
 from act_iace.evaluation.runs import find_runs
-from act_iace.evaluation.table import build_table, to_markdown
+from act_iace.evaluation.table import build_table, to_markdown, to_summary
 
 OUTPUTS = Path(os.environ.get("ACT_IACE_OUTPUTS", "outputs"))
 runs = find_runs(OUTPUTS)
@@ -45,6 +45,20 @@ table = build_table(runs)
 for problem in table.problems:
     print("warning:", problem)
 display(Markdown(to_markdown(table)))
+
+# %% [markdown]
+# ## Both execution modes side by side (the README's view): each task's overall success
+#
+# The grid keeps each mode's results as `eval/eval_results_<mode>.json`; a mode no run has is left out.
+
+# %%
+MODES = ["chunk25", "ensemble"]
+by_mode = [(mode, build_table(find_runs(OUTPUTS, mode=mode), mode=mode)) for mode in MODES]
+by_mode = [(mode, t) for mode, t in by_mode if t.cells]
+if by_mode:
+    display(Markdown(to_summary(by_mode)))
+else:
+    print(f"no run under {OUTPUTS} has eval/eval_results_<mode>.json for a mode of {MODES}")
 
 # %% [markdown]
 # ## Success per task (last stage), error bars = Wilson 95% interval

@@ -3,6 +3,7 @@
     python -m act_iace.evaluation.table outputs/ [--format md|latex|csv] [--out FILE] [--checkpoint best]
     python -m act_iace.evaluation.table results/cpu --mode ensemble        # eval/eval_results_ensemble.json
     python -m act_iace.evaluation.table results/cpu capmatch=results/cpu-capmatch   # a labelled variant
+    python -m act_iace.evaluation.table results/cpu --summary chunk25,ensemble [--capacity FILE]
 
 Cell = mean over training seeds of the per-seed success rate (%), with the Wilson 95% interval of the
 episode counts pooled over seeds. A cell with no evaluated run is shown as missing ("—"), never as 0.
@@ -11,6 +12,11 @@ the primary `eval/eval_results.json`. The caption names the execution the result
 precision of the runs (run.json `precision`: bf16 or fp32 depends on the CPU, so a grid run on several
 machines can mix them; the caption then names which runs used which). A directory
 given as `LABEL=DIR` shows its models as `<model>[LABEL]` rows (act_iace.evaluation.runs.load_sources).
+
+`--summary MODES` is the README's view: one row per model and, for each task and each mode (comma-separated
+tags), only the task's overall success (its last column), so several execution modes sit side by side. A
+cell with fewer training seeds than the most any cell has says how many. `--capacity FILE` adds each
+model's parameters and training GFLOP per step from `python -m act_iace.bench capacity --format json`.
 """
 
 from __future__ import annotations
@@ -18,10 +24,12 @@ from __future__ import annotations
 import argparse
 import csv
 import io
+import json
+import re
 import sys
 from collections import defaultdict
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from act_iace.evaluation.runs import (
@@ -302,6 +310,103 @@ def to_csv(table: ResultsTable) -> str:
     return buf.getvalue()
 
 
+def mode_title(tag: str | None) -> str:
+    """A column title for a results mode: `chunk25` -> "chunked (25)", `ensemble` -> "ensembled"."""
+    if tag is None:
+        return "primary"
+    if tag == "ensemble":
+        return "ensembled"
+    m = re.fullmatch(r"chunk(\d*)", tag)
+    if m:
+        return f"chunked ({m.group(1)})" if m.group(1) else "chunked"
+    return tag
+
+
+def read_capacity(path: Path) -> tuple[str, dict[str, tuple[float, float]]]:
+    """`bench capacity --format json` output -> (profile, {row name: (params, train FLOPs per step)})."""
+    try:
+        doc = json.loads(path.read_text())
+        rows = {
+            str(r["name"]): (float(r["params"]["total"]), float(r["train_flops_per_step"]))
+            for r in doc["rows"]
+        }
+        return str(doc.get("profile", "?")), rows
+    except FileNotFoundError:
+        raise UserError(f"--capacity {path}: no such file") from None
+    except (ValueError, KeyError, TypeError) as e:
+        raise UserError(
+            f"--capacity {path}: not the JSON of `python -m act_iace.bench capacity --format json` "
+            f"(rows[].name, params.total, train_flops_per_step): {type(e).__name__} {e}"
+        ) from None
+
+
+def to_summary(
+    tables: Sequence[tuple[str | None, ResultsTable]],
+    capacity: tuple[str, dict[str, tuple[float, float]]] | None = None,
+) -> str:
+    """One markdown table: models x (task, mode), each cell a task's overall success (its last column)."""
+    kind_rank = {k: i for i, k in enumerate(KIND_ORDER)}
+    task_rank = {t: i for i, t in enumerate(TASK_ORDER)}
+    kinds = {tc.task: tc.kind for _, t in tables for tc in t.tasks}
+    tasks = sorted(kinds, key=lambda x: (kind_rank.get(kinds[x], len(kind_rank)), task_rank.get(x, 99), x))
+    models = ordered([m for _, t in tables for m in t.models], MODEL_ORDER)
+    cells: dict[tuple[str, str, str | None], CellStats] = {}
+    for mode, t in tables:
+        for tc in t.tasks:
+            for m in t.models:
+                c = t.cell(m, tc.task, tc.columns[-1])
+                if c is not None:
+                    cells[(m, tc.task, mode)] = c
+    most = max((c.seeds for c in cells.values()), default=0)
+
+    def text(c: CellStats | None) -> str:
+        if c is None or c.seeds == most:
+            return format_cell(c)
+        return f"{format_cell(c)} ({c.seeds} seed{'s' if c.seeds > 1 else ''})"
+
+    header = ["model"] + [
+        f"{task} ({kinds[task]}), {mode_title(mode)}" for task in tasks for mode, _ in tables
+    ]
+    if capacity:
+        header += ["params (M)", "train GFLOP/step"]
+    lines = ["| " + " | ".join(header) + " |", "|---|" + "---:|" * (len(header) - 1)]
+    for m in models:
+        row = [f"`{m}`"] + [text(cells.get((m, task, mode))) for task in tasks for mode, _ in tables]
+        if capacity:
+            params, flops = capacity[1].get(m, (None, None))
+            row += [MISSING, MISSING] if params is None else [f"{params / 1e6:.2f}", f"{flops / 1e9:.1f}"]
+        lines.append("| " + " | ".join(row) + " |")
+
+    def span(values: set[int]) -> str:
+        lo, hi = min(values, default=0), max(values, default=0)
+        return str(lo) if lo == hi else f"{lo}-{hi}"
+
+    seeds = sorted({s for _, t in tables for s in t.seeds})
+    merged: dict[str, list[str]] = defaultdict(list)
+    for _, t in tables:
+        for prec, runs in t.precisions.items():
+            merged[prec] += [r for r in runs if r not in merged[prec]]
+    modes = "; ".join(
+        f"{mode_title(mode)} = {', '.join(t.executions) or 'not recorded'} ({results_name(mode)})"
+        for mode, t in tables
+    )
+    note = replace(tables[0][1], precisions=dict(merged)).precision_note() if tables else ""
+    caption = (
+        f"Success (%) at each task's last stage, mean over training seeds ({', '.join(map(str, seeds))}) of "
+        f"{span({e for _, t in tables for e in t.episodes})} evaluation episodes per run, [95% Wilson "
+        f"interval of the episodes pooled over seeds]; {modes}; checkpoint "
+        f"{', '.join(sorted({c for _, t in tables for c in t.checkpoints})) or MISSING}{note}. "
+        + ("(n seeds) = a cell with fewer training seeds than the others. " if most > 1 else "")
+        + f"{MISSING} = not evaluated."
+    )
+    if capacity:
+        caption += (
+            f" Params and training GFLOP per step (forward + backward, CVAE included) of the `{capacity[0]}` "
+            "profile, from `python -m act_iace.bench capacity --format json`."
+        )
+    return "\n".join(lines) + "\n\n" + caption + "\n"
+
+
 FORMATTERS = {"md": to_markdown, "latex": to_latex, "csv": to_csv}
 
 
@@ -319,15 +424,35 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=None, help="write here (atomically) instead of stdout")
     ap.add_argument("--checkpoint", default=None, help="only results of this checkpoint (best|last)")
     ap.add_argument("--mode", default=None, help="read eval/eval_results_<MODE>.json (chunk25, ensemble)")
+    ap.add_argument(
+        "--summary",
+        default=None,
+        metavar="MODES",
+        help="comma-separated modes side by side, each task's overall success only (markdown)",
+    )
+    ap.add_argument("--capacity", type=Path, default=None, help="with --summary: `bench capacity` JSON")
     args = ap.parse_args(argv)
-    sources = parse_sources(args.outputs, args.mode)
-    table = build_table(load_sources(sources, args.mode), checkpoint=args.checkpoint, mode=args.mode)
-    for p in table.problems:
-        print(f"warning: {p}", file=sys.stderr)
-    if not table.cells:
-        dirs = ", ".join(str(d) for _, d in sources)
-        raise UserError(f"{dirs}: no evaluated runs (no {results_name(args.mode)} below it)")
-    text = FORMATTERS[args.format](table)
+    if args.summary is not None and (args.mode is not None or args.format != "md"):
+        raise UserError("--summary: takes its modes itself and prints markdown (no --mode, no --format)")
+    if args.capacity is not None and args.summary is None:
+        raise UserError("--capacity: only with --summary")
+    modes: list[str | None] = [args.mode]
+    if args.summary is not None:
+        modes = [m.strip() for m in args.summary.split(",") if m.strip()]
+        if not modes or len(set(modes)) != len(modes):
+            raise UserError(f"--summary {args.summary!r}: give distinct modes, e.g. chunk25,ensemble")
+    capacity = None if args.capacity is None else read_capacity(args.capacity)
+    tables: list[tuple[str | None, ResultsTable]] = []
+    for mode in modes:
+        sources = parse_sources(args.outputs, mode)
+        table = build_table(load_sources(sources, mode), checkpoint=args.checkpoint, mode=mode)
+        for p in table.problems:
+            print(f"warning: {p}", file=sys.stderr)
+        if not table.cells:
+            dirs = ", ".join(str(d) for _, d in sources)
+            raise UserError(f"{dirs}: no evaluated runs (no {results_name(mode)} below it)")
+        tables.append((mode, table))
+    text = to_summary(tables, capacity) if args.summary is not None else FORMATTERS[args.format](tables[0][1])
     if args.out is None:
         sys.stdout.write(text)
     else:

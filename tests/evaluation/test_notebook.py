@@ -19,6 +19,11 @@ def test_results_notebook_runs(tmp_path, monkeypatch, make_run, make_policy_run)
     lifted = make_run(outputs, "act", "lift_board", 1, {"grasp": 3, "lift": 1}, kind="sync", episodes=5)
     rows = [{"step": 500, "val/l1": 0.2}, {"step": 1000, "val/l1": 0.1}]
     (lifted / "metrics.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    chunked = json.loads((lifted / "eval" / "eval_results.json").read_text())
+    chunked.update(
+        successes=4, stage_successes={"grasp": 5, "lift": 4}, execution={"mode": "chunk", "chunk_steps": 25}
+    )
+    (lifted / "eval" / "eval_results_chunk25.json").write_text(json.dumps(chunked))
     monkeypatch.setenv("ACT_IACE_OUTPUTS", str(outputs))
     nb = nbformat.read(ROOT / "notebooks" / "results.ipynb", as_version=4)
     NotebookClient(
@@ -34,4 +39,6 @@ def test_results_notebook_runs(tmp_path, monkeypatch, make_run, make_policy_run)
         o for c in nb.cells if c.cell_type == "code" for o in c.outputs if "image/png" in o.get("data", {})
     ]
     assert "| `act` | 0.1 (s1 0.1) |" in text  # the curves' last values
+    assert "| model | lift_board (sync), chunked (25) |" in text  # the modes' summary: chunk25 only here
+    assert "| `act` | 80.0 [" in text  # lift_board chunked 4/5
     assert len(images) == 3  # the bar chart, the learning curves and the attention picture

@@ -186,3 +186,51 @@ def test_caption_names_the_training_precision_and_which_runs_differ(tmp_path, ma
 
 def test_caption_is_silent_about_precision_when_no_run_records_it(outputs):
     assert "trained in" not in build_table(find_runs(outputs)).caption()
+
+
+def _two_modes(tmp_path, make_run):
+    """act on lift_board with seeds 0 and 1, iace_split with seed 0 only; both modes for each run."""
+    for model, seed, chunked, ensembled in (("act", 0, 20, 10), ("act", 1, 10, 5), ("iace_split", 0, 15, 25)):
+        d = make_run(tmp_path, model, "lift_board", seed, {"grasp": 25, "lift": 0}, kind="sync")
+        _add_mode(d, "chunk25", chunked, {"mode": "chunk", "chunk_steps": 25})
+        _add_mode(d, "ensemble", ensembled, {"mode": "ensemble", "k": 0.01})
+    make_run(tmp_path, "act", "transfer_cube", 0, {"lifted": 9, "transferred": 4}, episodes=10, kind="anchor")
+
+
+def test_summary_puts_the_modes_side_by_side_with_each_tasks_overall_success(tmp_path, make_run, capsys):
+    _two_modes(tmp_path, make_run)
+    assert main([str(tmp_path), "--summary", "chunk25,ensemble"]) == 0
+    out = capsys.readouterr()
+    lines = out.out.splitlines()
+    assert lines[0] == "| model | lift_board (sync), chunked (25) | lift_board (sync), ensembled |"
+    act = next(x for x in lines if x.startswith("| `act` |")).split(" | ")
+    # seeds 0 and 1 chunked: 20/25 and 10/25 -> mean 60%, Wilson on 30/50; ensembled 10/25, 5/25 -> 30%
+    lo, hi = wilson_interval(30, 50)
+    assert act[1] == f"60.0 [{100 * lo:.1f}, {100 * hi:.1f}]" and act[2].startswith("30.0 [")
+    split = next(x for x in lines if x.startswith("| `iace_split` |"))
+    assert "60.0 [" in split and "100.0 [" in split and split.count("(1 seed)") == 2  # fewer seeds: said
+    assert next(x for x in lines if x.startswith("| `noiace_split` |")).count(MISSING) == 2
+    assert "grasp" not in out.out and "transfer_cube" not in lines[0]  # only the last stage; no mode -> none
+    assert "eval_results_chunk25.json" in out.out and "temporal ensembling (k=0.01)" in out.out
+    assert "no eval/eval_results_chunk25.json" in out.err  # transfer_cube's run has only the primary file
+
+
+def test_summary_adds_capacity_and_refuses_bad_options(tmp_path, make_run, capsys):
+    _two_modes(tmp_path, make_run)
+    cap = tmp_path / "capacity.json"
+    rows = [{"name": "act", "params": {"total": 10_270_000}, "train_flops_per_step": 163.7e9}]
+    cap.write_text(json.dumps({"benchmark": "capacity", "profile": "cpu", "rows": rows}))
+    assert main([str(tmp_path), "--summary", "chunk25", "--capacity", str(cap)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].endswith("| params (M) | train GFLOP/step |")
+    assert next(x for x in lines if x.startswith("| `act` |")).endswith("| 10.27 | 163.7 |")
+    assert next(x for x in lines if x.startswith("| `iace_split` |")).endswith(f"| {MISSING} | {MISSING} |")
+    cap.write_text(json.dumps({"rows": [{"name": "act"}]}))
+    with pytest.raises(UserError, match=r"--capacity .*capacity.json: not the JSON of"):
+        main([str(tmp_path), "--summary", "chunk25", "--capacity", str(cap)])
+    with pytest.raises(UserError, match="--capacity: only with --summary"):
+        main([str(tmp_path), "--capacity", str(cap)])
+    with pytest.raises(UserError, match="--summary: takes its modes itself"):
+        main([str(tmp_path), "--summary", "chunk25", "--mode", "ensemble"])
+    with pytest.raises(UserError, match="give distinct modes"):
+        main([str(tmp_path), "--summary", "chunk25,chunk25"])
