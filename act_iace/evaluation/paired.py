@@ -9,7 +9,9 @@ initial state), using only pairs present in both (`per_episode_success` of `eval
 with `eval_seeds`). Per (task, model): the pairs, the training seeds they came from, both success rates
 over those pairs, the difference, the discordant counts b (model succeeded, baseline failed) and c (the
 reverse), the exact two-sided McNemar p-value (binomial on b + c) and Newcombe's 95% interval for the
-paired difference (act_iace.evaluation.stats.paired_difference_interval).
+paired difference (act_iace.evaluation.stats.paired_difference_interval), and the training precision of
+the two runs (run.json `precision`): "fp32 vs bf16" marks pairs whose runs trained in different precisions,
+on different machines, so that their difference is confounded with it.
 
 Both treat *episodes* as the unit: pairs pooled over training seeds are taken as independent, so the
 spread between training seeds (a second source of variance) is not in the interval or the p-value.
@@ -49,6 +51,8 @@ class PairedRow:
     p_value: float  # exact two-sided McNemar
     ci_low: float  # Newcombe 95% interval of diff
     ci_high: float
+    # run.json precision of both runs: "bf16", or "fp32 vs bf16" (model vs baseline), per seed if they vary
+    precision: str = "?"
 
 
 @dataclass
@@ -82,10 +86,13 @@ def compare(records: Sequence[RunRecord], baseline: str = "act", mode: str | Non
     """Pair every model's episodes with `baseline`'s, per task; see the module docstring."""
     problems: list[str] = []
     by_key: dict[tuple[str, str, int], list[EvalResult]] = defaultdict(list)
+    precision_of: dict[tuple[str, str, int], str] = {}
     for rec in records:
         problems.extend(rec.problems)
         if rec.result is not None:
-            by_key[(rec.result.model, rec.result.task, rec.result.seed)].append(rec.result)
+            key = (rec.result.model, rec.result.task, rec.result.seed)
+            by_key[key].append(rec.result)
+            precision_of[key] = str((rec.run or {}).get("precision") or "?")
     results: dict[tuple[str, str], dict[int, EvalResult]] = defaultdict(dict)
     for (model, task, seed), group in sorted(by_key.items()):
         if len(group) > 1:
@@ -116,7 +123,7 @@ def compare(records: Sequence[RunRecord], baseline: str = "act", mode: str | Non
         models = [m for m in ordered({m for m, t in results if t == task}, MODEL_ORDER) if m != baseline]
         for model in models:
             counts = {"a": 0, "b": 0, "c": 0, "d": 0}
-            seeds = []
+            seeds, precisions = [], []
             for seed, r in sorted(results[(model, task)].items()):
                 if seed not in base:
                     continue
@@ -132,6 +139,8 @@ def compare(records: Sequence[RunRecord], baseline: str = "act", mode: str | Non
                 if not common:
                     continue
                 seeds.append(seed)
+                ours_p, theirs_p = precision_of[(model, task, seed)], precision_of[(baseline, task, seed)]
+                precisions.append(ours_p if ours_p == theirs_p else f"{ours_p} vs {theirs_p}")
                 executions.update({execution_label(r.raw), execution_label(base[seed].raw)})
                 for s in common:
                     key = {(1, 1): "a", (1, 0): "b", (0, 1): "c", (0, 0): "d"}[(ours[s], theirs[s])]
@@ -144,9 +153,16 @@ def compare(records: Sequence[RunRecord], baseline: str = "act", mode: str | Non
             rows.append(PairedRow(
                 task=task, model=model, baseline=baseline, pairs=n, seeds=seeds, model_rate=(a + b) / n,
                 baseline_rate=(a + c) / n, diff=(b - c) / n, b=b, c=c, p_value=mcnemar_exact_p(b, c),
-                ci_low=lo, ci_high=hi,
+                ci_low=lo, ci_high=hi, precision=_precision_label(seeds, precisions),
             ))  # fmt: skip
     return PairedReport(rows, baseline, mode, sorted(executions), problems, sorted(unpaired))
+
+
+def _precision_label(seeds: list[int], labels: list[str]) -> str:
+    """One label when every seed's pair has it, else each seed's: "s0 fp32 vs bf16, s1 fp32"."""
+    if len(set(labels)) == 1:
+        return labels[0]
+    return ", ".join(f"s{s} {x}" for s, x in zip(seeds, labels))
 
 
 def _pct(x: float) -> str:
@@ -160,16 +176,19 @@ def to_markdown(report: PairedReport) -> str:
         f"from {source}). Pairs: the same training seed and evaluation seed. Difference in percentage "
         "points with Newcombe's 95% interval (method 10); p: exact two-sided McNemar test; b: episodes only "
         f"the model solved, c: only `{report.baseline}` solved. Episodes are the unit: training-seed "
-        "variance is not included.",
+        "variance is not included. Precision: the runs' training precision (run.json); "
+        "\"A vs B\": the model's run trained in A, the baseline's in B, a confound of the difference.",
         "",
-        f"| task | model | pairs | seeds | model % | {report.baseline} % | difference [95%] | b | c | p |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        f"| task | model | pairs | seeds | model % | {report.baseline} % | difference [95%] | b | c | p "
+        "| precision |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in report.rows:
         diff = f"{100 * r.diff:+.1f} [{100 * r.ci_low:+.1f}, {100 * r.ci_high:+.1f}]"
         seeds = ",".join(map(str, r.seeds))
         lines.append(f"| {r.task} | {r.model} | {r.pairs} | {seeds} | {_pct(r.model_rate)} | "
-                     f"{_pct(r.baseline_rate)} | {diff} | {r.b} | {r.c} | {r.p_value:.3g} |")  # fmt: skip
+                     f"{_pct(r.baseline_rate)} | {diff} | {r.b} | {r.c} | {r.p_value:.3g} | "
+                     f"{r.precision} |")  # fmt: skip
     return "\n".join(lines) + "\n"
 
 

@@ -65,8 +65,8 @@ def test_cli_warns_once_about_results_without_outcomes(results, tmp_path, make_r
     table = [x for x in out.out.splitlines() if x.startswith("| lift_board")]
     assert [x.split(" | ")[1] for x in table] == ["iace_split", "iace_split[capmatch]", "noiace_split"]
     assert "| lift_board | iace_split | 4 | 0 | 75.0 | 50.0 | +25.0 [" in table[0]
-    # capmatch vs act: (0,1) (0,1) (1,0) (1,0) (1,1) -> b=2, c=2, same rate
-    assert "| 5 | 0 | 60.0 | 60.0 | +0.0 [" in table[1] and table[1].endswith("| 2 | 2 | 1 |")
+    # capmatch vs act: (0,1) (0,1) (1,0) (1,0) (1,1) -> b=2, c=2, same rate; no run.json precision: ?
+    assert "| 5 | 0 | 60.0 | 60.0 | +0.0 [" in table[1] and table[1].endswith("| 2 | 2 | 1 | ? |")
     assert "Newcombe" in out.out and "McNemar" in out.out
     assert main([str(results), "--format", "json"]) == 0
     doc = json.loads(capsys.readouterr().out)
@@ -89,3 +89,21 @@ def test_mismatched_results_are_reported_not_paired(tmp_path, make_run):
         main([str(tmp_path)])
     with pytest.raises(UserError, match="--baseline nobody"):
         main([str(tmp_path), "--baseline", "nobody"])
+
+
+def _precision(run, precision):
+    doc = json.loads((run / "run.json").read_text())
+    (run / "run.json").write_text(json.dumps({**doc, "precision": precision}))
+
+
+def test_pairs_say_when_the_two_runs_trained_in_different_precisions(tmp_path, make_run, capsys):
+    for seed, act_p, split_p in ((0, "bf16", "fp32"), (1, "fp32", "fp32")):
+        _precision(write(tmp_path, "act", seed, [1, 0, 1], make_run), act_p)
+        _precision(write(tmp_path, "iace_split", seed, [1, 1, 0], make_run), split_p)
+    _precision(write(tmp_path, "noiace_split", 0, [0, 0, 1], make_run), "bf16")
+    rows = {r.model: r for r in compare(find_runs(tmp_path)).rows}
+    assert rows["iace_split"].precision == "s0 fp32 vs bf16, s1 fp32"  # model's precision first
+    assert rows["noiace_split"].precision == "bf16"
+    assert main([str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "| precision |" in out and out.splitlines()[-1].endswith("| bf16 |") and "a confound" in out
