@@ -28,7 +28,7 @@ import json
 import re
 import sys
 from collections import defaultdict
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -80,14 +80,10 @@ class ResultsTable:
         return self.cells.get((model, task, column))
 
     def caption(self, missing: str = MISSING) -> str:
-        def span(values: list[int]) -> str:
-            lo, hi = min(values, default=0), max(values, default=0)
-            return str(lo) if lo == hi else f"{lo}-{hi}"
-
         source = "eval_results.json" if self.mode is None else f"eval_results_{self.mode}.json"
         return (
             f"Success rate (%): mean over {len(self.seeds)} training seed(s) "
-            f"({', '.join(map(str, self.seeds))}) of {span(self.episodes)} evaluation episodes each "
+            f"({', '.join(map(str, self.seeds))}) of {_span(self.episodes)} evaluation episodes each "
             f"(checkpoint: {', '.join(self.checkpoints) or MISSING}; execution: "
             f"{'; '.join(self.executions) or 'unknown'}, from {source}); [95% Wilson interval from the "
             f"episodes pooled over seeds]{self.precision_note()}. {missing} = not evaluated."
@@ -105,6 +101,13 @@ class ResultsTable:
             named = ", ".join(runs) if len(runs) <= 4 else f"{len(runs)} runs"
             parts.append(f"{prec} ({named})" if parts else f"{prec} ({len(runs)} runs)")
         return "; trained in " + ", ".join(parts)
+
+
+def _span(values: Iterable[int]) -> str:
+    """The range of per-run episode counts: 25, or 25-100."""
+    values = list(values)
+    lo, hi = min(values, default=0), max(values, default=0)
+    return str(lo) if lo == hi else f"{lo}-{hi}"
 
 
 def execution_label(raw: dict) -> str:
@@ -377,10 +380,6 @@ def to_summary(
             row += [MISSING, MISSING] if params is None else [f"{params / 1e6:.2f}", f"{flops / 1e9:.1f}"]
         lines.append("| " + " | ".join(row) + " |")
 
-    def span(values: set[int]) -> str:
-        lo, hi = min(values, default=0), max(values, default=0)
-        return str(lo) if lo == hi else f"{lo}-{hi}"
-
     seeds = sorted({s for _, t in tables for s in t.seeds})
     merged: dict[str, list[str]] = defaultdict(list)
     for _, t in tables:
@@ -393,7 +392,7 @@ def to_summary(
     note = replace(tables[0][1], precisions=dict(merged)).precision_note() if tables else ""
     caption = (
         f"Success (%) at each task's last stage, mean over training seeds ({', '.join(map(str, seeds))}) of "
-        f"{span({e for _, t in tables for e in t.episodes})} evaluation episodes per run, [95% Wilson "
+        f"{_span({e for _, t in tables for e in t.episodes})} evaluation episodes per run, [95% Wilson "
         f"interval of the episodes pooled over seeds]; {modes}; checkpoint "
         f"{', '.join(sorted({c for _, t in tables for c in t.checkpoints})) or MISSING}{note}. "
         + ("(n seeds) = a cell with fewer training seeds than the others. " if most > 1 else "")
