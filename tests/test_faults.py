@@ -108,12 +108,17 @@ def _children(pid: int) -> list[int]:
 def test_record_survives_kills(reference, tmp_path):
     out = tmp_path / "data"
     cmd = [*RECORD, f"out_dir={out}", "workers=2"]
-    # 1: each worker writes its first episode, then is killed halfway through its second file's write;
-    # the parent must notice (a dead worker reports nothing) and stop, not wait for ever
+    # 1: worker w records episodes w and w + 2; each is killed halfway through its second file's write.
+    # The parent must notice the first death (a dead worker reports nothing) and stop, not wait for ever.
+    # Which worker dies first is a race (the other may be anywhere, and dies with the parent), so the
+    # checks hold for either: the first to die left its first episode whole and its second as a .tmp.
     res = _run(cmd, kill_at="episode_write#2", expect=1)
     assert "died (exit code -9)" in res.stderr
-    assert (out / "episode_0.hdf5").is_file() and (out / "episode_2.hdf5.tmp").is_file()
-    assert not (out / "episode_2.hdf5").exists()  # the half-written file never took the episode's name
+    first_dead = [w for w in (0, 1) if (out / f"episode_{w + 2}.hdf5.tmp").is_file()]
+    assert first_dead, sorted(p.name for p in out.iterdir())
+    for w in first_dead:
+        assert (out / f"episode_{w}.hdf5").is_file()
+        assert not (out / f"episode_{w + 2}.hdf5").exists()  # the half-written file never took its name
 
     # 2: the parent killed from outside while its two workers record: they must not outlive it
     proc = subprocess.Popen([sys.executable, *cmd], cwd=REPO, env=_env(None), stderr=subprocess.DEVNULL)
