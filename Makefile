@@ -31,7 +31,7 @@ test: venv  ## the fast suite (what a developer runs; CI runs it too)
 	OMP_NUM_THREADS=2 $(PY) -m pytest -q -m "not slow" $(PYTEST_ARGS)
 
 test-slow: venv  ## end-to-end tests marked slow (CI runs them after `make test`)
-	OMP_NUM_THREADS=2 $(PY) -m pytest -q -m slow $(PYTEST_ARGS)
+	OMP_NUM_THREADS=2 $(PY) -m pytest -q -m slow --durations=12 $(PYTEST_ARGS)
 
 test-all: test test-slow
 
