@@ -6,6 +6,9 @@ export MUJOCO_GL ?= egl
 export PYOPENGL_PLATFORM ?= egl
 RENDER_PKGS := libegl1 libegl-mesa0 libgl1-mesa-dri libopengl0 libosmesa6
 PYTEST_ARGS ?=
+# pytest-xdist processes per suite, each with one torch thread: the tests are mostly single-threaded
+# physics and subprocesses, so one per core (TEST_WORKERS=0: serial, in this process)
+TEST_WORKERS ?= 2
 
 .PHONY: setup system-deps venv test test-slow test-all lint format bench demo gpu-check gpu-check-dry clean
 
@@ -27,11 +30,11 @@ $(VENV)/.installed: pyproject.toml
 	$(PY) -m pip install -q -e '.[dev]'
 	touch $@
 
-test: venv  ## the fast suite (what a developer runs; CI runs it too)
-	OMP_NUM_THREADS=2 $(PY) -m pytest -q -m "not slow" $(PYTEST_ARGS)
+test: venv  ## the fast suite (what a developer runs; CI runs it too), TEST_WORKERS at once
+	OMP_NUM_THREADS=1 $(PY) -m pytest -q -m "not slow" -n $(TEST_WORKERS) $(PYTEST_ARGS)
 
-test-slow: venv  ## end-to-end tests marked slow (CI runs them after `make test`)
-	OMP_NUM_THREADS=2 $(PY) -m pytest -q -m slow --durations=12 $(PYTEST_ARGS)
+test-slow: venv  ## end-to-end tests marked slow (CI runs them after `make test`), TEST_WORKERS at once
+	OMP_NUM_THREADS=1 $(PY) -m pytest -q -m slow -n $(TEST_WORKERS) --durations=12 $(PYTEST_ARGS)
 
 test-all: test test-slow
 
