@@ -3,6 +3,7 @@ Newcombe's interval for a paired difference)."""
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -111,3 +112,77 @@ def paired_difference_interval(a: int, b: int, c: int, d: int, z: float = Z95) -
     lower = diff - math.sqrt(max(0.0, (p1 - l1) ** 2 - 2 * phi * (p1 - l1) * (u2 - p2) + (u2 - p2) ** 2))
     upper = diff + math.sqrt(max(0.0, (p2 - l2) ** 2 - 2 * phi * (p2 - l2) * (u1 - p1) + (u1 - p1) ** 2))
     return max(-1.0, lower), min(1.0, upper)
+
+
+def _log_comb(n: int, k: int) -> float:
+    return math.lgamma(n + 1) - math.lgamma(k + 1) - math.lgamma(n - k + 1)
+
+
+def _binom_pmf(n: int, p: float) -> list[float]:
+    """P(X = k) for X ~ Bin(n, p), k = 0..n, computed in log space (stable for n in the thousands)."""
+    if p <= 0.0 or p >= 1.0:
+        return [1.0 if k == round(p * n) else 0.0 for k in range(n + 1)]
+    lp, lq = math.log(p), math.log1p(-p)
+    return [math.exp(_log_comb(n, k) + k * lp + (n - k) * lq) for k in range(n + 1)]
+
+
+@functools.lru_cache(maxsize=4096)
+def _lower_critical(m: int, alpha: float) -> int:
+    """The largest k with 2 * P(X <= k) <= alpha for X ~ Bin(m, 1/2) (-1 when there is none): with m
+    discordant pairs, the exact McNemar test rejects exactly when min(b, c) <= k."""
+    half = _binom_pmf(m, 0.5)
+    tail, k = 0.0, -1
+    for j in range(m // 2 + 1):
+        tail += half[j]
+        if 2.0 * tail > alpha * (1 + 1e-9):
+            break
+        k = j
+    return k
+
+
+def mcnemar_power(pairs: int, discordant: float, diff: float, alpha: float = 0.05) -> float:
+    """Probability that the exact two-sided McNemar test at level `alpha` (`mcnemar_exact_p` <= alpha)
+    finds the *model* better, over `pairs` independent pairs of episodes.
+
+    The alternative: each pair is discordant with probability `discordant` (b + c ~ Bin(pairs,
+    discordant)), and the success rates differ by `diff` = P(b) - P(c), so a discordant pair is the
+    model's with probability (discordant + diff) / (2 discordant). Exact: a sum over the number of
+    discordant pairs m of P(m) * P(b >= the test's critical value for m); rejections with b < c (the
+    model found *worse*) are not counted. Needs 0 < discordant <= 1 and |diff| <= discordant.
+    """
+    if pairs < 1:
+        raise ValueError(f"mcnemar_power: pairs must be >= 1, got {pairs}")
+    if not 0.0 < discordant <= 1.0:
+        raise ValueError(f"mcnemar_power: discordant must be in (0, 1], got {discordant}")
+    if abs(diff) > discordant + 1e-12:
+        raise ValueError(f"mcnemar_power: |diff| = {abs(diff)} exceeds the discordant rate {discordant}")
+    q = min(1.0, max(0.0, (discordant + diff) / (2.0 * discordant)))
+    p_m = _binom_pmf(pairs, discordant)
+    power = 0.0
+    for m in range(1, pairs + 1):
+        k = _lower_critical(m, alpha)
+        if k < 0:
+            continue  # too few discordant pairs to ever reject
+        pmf_b = _binom_pmf(m, q)
+        power += p_m[m] * sum(pmf_b[m - k :])
+    return min(1.0, power)
+
+
+def detectable_difference(
+    pairs: int, discordant: float, power: float = 0.8, alpha: float = 0.05, tol: float = 1e-3
+) -> float | None:
+    """The smallest difference in success rate (a fraction) that `mcnemar_power` finds with probability
+    >= `power` over `pairs` pairs with that discordant rate, to within `tol`; None when even
+    diff = discordant (every discordant pair the model's) does not reach it."""
+    if not 0.0 < power < 1.0:
+        raise ValueError(f"detectable_difference: power must be in (0, 1), got {power}")
+    if mcnemar_power(pairs, discordant, discordant, alpha) < power:
+        return None
+    lo, hi = 0.0, discordant  # power(lo) < target <= power(hi); power grows with diff
+    while hi - lo > tol:
+        mid = (lo + hi) / 2
+        if mcnemar_power(pairs, discordant, mid, alpha) >= power:
+            hi = mid
+        else:
+            lo = mid
+    return hi
