@@ -15,6 +15,8 @@ on different machines, so that their difference is confounded with it.
 
 Both treat *episodes* as the unit: pairs pooled over training seeds are taken as independent, so the
 spread between training seeds (a second source of variance) is not in the interval or the p-value.
+With more than one training seed, each row also gives the difference on each seed's pairs alone
+(`seed_diffs`; a "per seed" column in markdown), so that the reader sees that spread.
 Results written before per-episode outcomes were kept carry no `per_episode_success`; their seeds are
 left out (one warning line names them), never guessed from the totals.
 """
@@ -28,7 +30,7 @@ import json
 import sys
 from collections import defaultdict
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 
 from act_iace.evaluation.runs import EvalResult, RunRecord, load_sources, parse_sources
 from act_iace.evaluation.stats import mcnemar_exact_p, paired_difference_interval
@@ -53,6 +55,9 @@ class PairedRow:
     ci_high: float
     # run.json precision of both runs: "bf16", or "fp32 vs bf16" (model vs baseline), per seed if they vary
     precision: str = "?"
+    # the difference on each training seed's pairs alone (same order as `seeds`), in [-1, 1]: how much of
+    # the pooled difference each seed carries, the spread the interval above leaves out
+    seed_diffs: list[float] = field(default_factory=list)
 
 
 @dataclass
@@ -123,7 +128,7 @@ def compare(records: Sequence[RunRecord], baseline: str = "act", mode: str | Non
         models = [m for m in ordered({m for m, t in results if t == task}, MODEL_ORDER) if m != baseline]
         for model in models:
             counts = {"a": 0, "b": 0, "c": 0, "d": 0}
-            seeds, precisions = [], []
+            seeds, precisions, seed_diffs = [], [], []
             for seed, r in sorted(results[(model, task)].items()):
                 if seed not in base:
                     continue
@@ -145,6 +150,7 @@ def compare(records: Sequence[RunRecord], baseline: str = "act", mode: str | Non
                 for s in common:
                     key = {(1, 1): "a", (1, 0): "b", (0, 1): "c", (0, 0): "d"}[(ours[s], theirs[s])]
                     counts[key] += 1
+                seed_diffs.append(sum(ours[s] - theirs[s] for s in common) / len(common))
             n = sum(counts.values())
             if n == 0:
                 continue
@@ -153,7 +159,7 @@ def compare(records: Sequence[RunRecord], baseline: str = "act", mode: str | Non
             rows.append(PairedRow(
                 task=task, model=model, baseline=baseline, pairs=n, seeds=seeds, model_rate=(a + b) / n,
                 baseline_rate=(a + c) / n, diff=(b - c) / n, b=b, c=c, p_value=mcnemar_exact_p(b, c),
-                ci_low=lo, ci_high=hi, precision=_precision_label(seeds, precisions),
+                ci_low=lo, ci_high=hi, precision=_precision_label(seeds, precisions), seed_diffs=seed_diffs,
             ))  # fmt: skip
     return PairedReport(rows, baseline, mode, sorted(executions), problems, sorted(unpaired))
 
@@ -171,20 +177,27 @@ def _pct(x: float) -> str:
 
 def to_markdown(report: PairedReport) -> str:
     source = "eval_results.json" if report.mode is None else f"eval_results_{report.mode}.json"
+    by_seed = any(len(r.seeds) > 1 for r in report.rows)
     lines = [
         f"**Paired comparison with `{report.baseline}`** (execution: {'; '.join(report.executions) or '—'}, "
         f"from {source}). Pairs: the same training seed and evaluation seed. Difference in percentage "
         "points with Newcombe's 95% interval (method 10); p: exact two-sided McNemar test; b: episodes only "
         f"the model solved, c: only `{report.baseline}` solved. Episodes are the unit: training-seed "
-        "variance is not included. Precision: the runs' training precision (run.json); "
+        "variance is not included"
+        + ("; per seed: the difference on each training seed's pairs alone, the spread it leaves out. "
+           if by_seed else ". ")
+        + "Precision: the runs' training precision (run.json); "
         "\"A vs B\": the model's run trained in A, the baseline's in B, a confound of the difference.",
         "",
-        f"| task | model | pairs | seeds | model % | {report.baseline} % | difference [95%] | b | c | p "
-        "| precision |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
-    ]
+        f"| task | model | pairs | seeds | model % | {report.baseline} % | difference [95%] | "
+        + ("per seed | " if by_seed else "")
+        + "b | c | p | precision |",
+        "|---|---|---|---|---|---|---|" + ("---|" if by_seed else "") + "---|---|---|---|",
+    ]  # fmt: skip
     for r in report.rows:
         diff = f"{100 * r.diff:+.1f} [{100 * r.ci_low:+.1f}, {100 * r.ci_high:+.1f}]"
+        if by_seed:
+            diff += " | " + ", ".join(f"s{s} {100 * d:+.0f}" for s, d in zip(r.seeds, r.seed_diffs))
         seeds = ",".join(map(str, r.seeds))
         lines.append(f"| {r.task} | {r.model} | {r.pairs} | {seeds} | {_pct(r.model_rate)} | "
                      f"{_pct(r.baseline_rate)} | {diff} | {r.b} | {r.c} | {r.p_value:.3g} | "

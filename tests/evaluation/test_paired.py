@@ -107,3 +107,19 @@ def test_pairs_say_when_the_two_runs_trained_in_different_precisions(tmp_path, m
     assert main([str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "| precision |" in out and out.splitlines()[-1].endswith("| bf16 |") and "a confound" in out
+
+
+def test_each_training_seeds_difference_is_shown_beside_the_pooled_one(tmp_path, make_run, capsys):
+    write(tmp_path, "act", 0, [1, 0, 0, 0], make_run)
+    write(tmp_path, "iace_split", 0, [1, 1, 1, 0], make_run)  # seed 0: +2 of 4 = +50
+    write(tmp_path, "act", 1, [1, 1, 0, 0], make_run)
+    write(tmp_path, "iace_split", 1, [0, 1, 0, 0], make_run)  # seed 1: -1 of 4 = -25
+    (row,) = compare(find_runs(tmp_path)).rows
+    assert (row.seeds, row.seed_diffs, row.diff) == ([0, 1], [0.5, -0.25], 0.125)
+    assert main([str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "| per seed |" in out and "| +12.5 [" in out and "] | s0 +50, s1 -25 | 2 | 1 |" in out
+    write(tmp_path / "one", "act", 0, [1, 0], make_run)
+    write(tmp_path / "one", "iace_split", 0, [1, 1], make_run)
+    assert main([str(tmp_path / "one")]) == 0
+    assert "per seed" not in capsys.readouterr().out  # one seed: nothing to add
