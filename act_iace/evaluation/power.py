@@ -134,8 +134,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--alpha", type=float, default=0.05)
     ap.add_argument("--format", choices=["md", "json"], default="md")
     args = ap.parse_args(argv)
-    seeds = [int(s) for s in _floats(args.seeds, "--seeds")]
-    if any(s < 1 for s in seeds) or any(s != f for s, f in zip(seeds, _floats(args.seeds, "--seeds"))):
+    try:
+        seeds = [int(x) for x in args.seeds.split(",") if x.strip()]
+    except ValueError:
+        seeds = []
+    if not seeds or min(seeds) < 1:
         raise UserError(f"--seeds {args.seeds!r}: expected positive whole numbers")
     if not 0.0 < args.power < 1.0:
         raise UserError(f"--power {args.power}: must be in (0, 1)")

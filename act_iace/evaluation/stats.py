@@ -128,13 +128,13 @@ def _binom_pmf(n: int, p: float) -> list[float]:
 
 @functools.lru_cache(maxsize=4096)
 def _lower_critical(m: int, alpha: float) -> int:
-    """The largest k with 2 * P(X <= k) <= alpha for X ~ Bin(m, 1/2) (-1 when there is none): with m
-    discordant pairs, the exact McNemar test rejects exactly when min(b, c) <= k."""
-    half = _binom_pmf(m, 0.5)
-    tail, k = 0.0, -1
+    """The largest k with `mcnemar_exact_p(k, m - k)` <= alpha (-1 when there is none): with m discordant
+    pairs, the exact McNemar test rejects exactly when min(b, c) <= k. The same exact tail as
+    `mcnemar_exact_p`, grown one term at a time."""
+    tail, k = 0, -1
     for j in range(m // 2 + 1):
-        tail += half[j]
-        if 2.0 * tail > alpha * (1 + 1e-9):
+        tail += math.comb(m, j)
+        if min(1.0, 2.0 * tail / 2**m) > alpha:
             break
         k = j
     return k
