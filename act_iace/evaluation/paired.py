@@ -58,6 +58,8 @@ class PairedRow:
     # the difference on each training seed's pairs alone (same order as `seeds`), in [-1, 1]: how much of
     # the pooled difference each seed carries, the spread the interval above leaves out
     seed_diffs: list[float] = field(default_factory=list)
+    seed_pairs: list[int] = field(default_factory=list)  # pairs on each training seed (order of `seeds`)
+    a: int = 0  # both succeeded (with b, c and pairs: the whole 2x2 table)
 
 
 @dataclass
@@ -128,7 +130,7 @@ def compare(records: Sequence[RunRecord], baseline: str = "act", mode: str | Non
         models = [m for m in ordered({m for m, t in results if t == task}, MODEL_ORDER) if m != baseline]
         for model in models:
             counts = {"a": 0, "b": 0, "c": 0, "d": 0}
-            seeds, precisions, seed_diffs = [], [], []
+            seeds, precisions, seed_diffs, seed_pairs = [], [], [], []
             for seed, r in sorted(results[(model, task)].items()):
                 if seed not in base:
                     continue
@@ -151,6 +153,7 @@ def compare(records: Sequence[RunRecord], baseline: str = "act", mode: str | Non
                     key = {(1, 1): "a", (1, 0): "b", (0, 1): "c", (0, 0): "d"}[(ours[s], theirs[s])]
                     counts[key] += 1
                 seed_diffs.append(sum(ours[s] - theirs[s] for s in common) / len(common))
+                seed_pairs.append(len(common))
             n = sum(counts.values())
             if n == 0:
                 continue
@@ -160,6 +163,7 @@ def compare(records: Sequence[RunRecord], baseline: str = "act", mode: str | Non
                 task=task, model=model, baseline=baseline, pairs=n, seeds=seeds, model_rate=(a + b) / n,
                 baseline_rate=(a + c) / n, diff=(b - c) / n, b=b, c=c, p_value=mcnemar_exact_p(b, c),
                 ci_low=lo, ci_high=hi, precision=_precision_label(seeds, precisions), seed_diffs=seed_diffs,
+                seed_pairs=seed_pairs, a=a,
             ))  # fmt: skip
     return PairedReport(rows, baseline, mode, sorted(executions), problems, sorted(unpaired))
 
