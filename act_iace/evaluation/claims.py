@@ -2,7 +2,7 @@
 paired comparisons cannot decide yet.
 
     python -m act_iace.evaluation.claims results/cpu [--mode chunk25,ensemble] [--alpha 0.05]
-        [--format md|json]
+        [--format md|brief|json]
 
 The claims, in the paper's words (Motoda et al., Sec. IV) and the issue's:
 - on each *asynchronous* task, IACE with split decoders (`iace_split`) outperforms the other four models;
@@ -234,6 +234,33 @@ def to_markdown(claims: list[Claim], alpha: float, orders: Sequence[Ordering] = 
     return "\n".join(lines) + "\n"
 
 
+def _brief_cell(cl: Claim) -> str:
+    text = f"**{cl.verdict}**"
+    if cl.missing:
+        text += f" (for {', '.join(cl.missing)})"
+    if cl.confounded:
+        text += ", confounded by precision"
+    if cl.expected == 1 and cl.comparisons:
+        (c,) = cl.comparisons
+        scope = "" if " + " in c.scope or not cl.missing else f" ({c.scope} alone)"
+        return text + f": {_pct(c.diff)} [{_pct(c.ci_low)}, {_pct(c.ci_high)}]{scope} (p = {c.p_value:.2g})"
+    parts = [f"{100 * c.diff:+.0f} vs `{c.rival}` (p = {c.p_value:.2g})" for c in cl.comparisons]
+    return text + (": " + ", ".join(parts) if parts else "")
+
+
+def to_brief(claims: list[Claim], modes: Sequence[str | None]) -> str:
+    """One row per claim, one column per execution mode: the verdict and its differences (points)."""
+    texts = list(dict.fromkeys(c.text for c in claims))
+    cell = {(c.text, c.mode): _brief_cell(c) for c in claims}
+    lines = [
+        "| claim | " + " | ".join(mode_title(m) for m in modes) + " |",
+        "|---|" + "---|" * len(modes),
+    ]
+    for t in texts:
+        lines.append(f"| {t} | " + " | ".join(cell.get((t, m), "—") for m in modes) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(
         prog="python -m act_iace.evaluation.claims", description=__doc__.splitlines()[0]
@@ -243,7 +270,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="comma-separated eval_results_<MODE>.json to read (chunk25,ensemble); "
                          "default eval_results.json")  # fmt: skip
     ap.add_argument("--alpha", type=float, default=0.05)
-    ap.add_argument("--format", choices=["md", "json"], default="md")
+    ap.add_argument("--format", choices=["md", "brief", "json"], default="md",
+                    help="md: every comparison; brief: a row per claim, a column per mode")  # fmt: skip
     args = ap.parse_args(argv)
     if not 0.0 < args.alpha < 1.0:
         raise UserError(f"--alpha {args.alpha}: must be in (0, 1)")
@@ -269,6 +297,8 @@ def main(argv: list[str] | None = None) -> int:
         doc = {"alpha": args.alpha, "claims": [asdict(c) for c in claims],
                "orderings": [asdict(o) for o in orders]}  # fmt: skip
         sys.stdout.write(json.dumps(doc, indent=1) + "\n")
+    elif args.format == "brief":
+        sys.stdout.write(to_brief(claims, modes))
     else:
         order = {m: i for i, m in enumerate(modes)}  # by task, then mode
         orders.sort(key=lambda o: (TASK_ORDER.index(o.task) if o.task in TASK_ORDER else 99, order[o.mode]))

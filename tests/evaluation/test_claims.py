@@ -143,3 +143,19 @@ def test_cells_that_share_no_training_seed_are_named(tmp_path, make_run):
     claim = _claim(check(find_runs(root)), "lift_board (sync)")
     assert claim.verdict == "waits" and len(claim.comparisons) == 3
     assert claim.missing == ["iace_single/lift_board paired with act"]
+
+
+def test_brief_format_is_a_row_per_claim_and_a_column_per_mode(tmp_path, make_run, capsys):
+    root = tmp_path / "cpu"
+    _write(root, make_run, "act", "lift_board", 0, [0] * 10, precision="bf16")
+    _write(root, make_run, "iace_single", "lift_board", 0, [1] * 10, precision="fp32")
+    assert main([str(root), "--format", "brief"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0] == "| claim | primary |"
+    (row,) = [line for line in out if line.startswith("| lift_board, pooled: `iace_single` ahead of `act` |")]
+    p = f"{mcnemar_exact_p(10, 0):.2g}"
+    lo, hi = (f"{100 * x:+.1f}" for x in paired_difference_interval(0, 10, 0, 0))
+    assert row.endswith(f"| **holds**, confounded by precision: +100.0 [{lo}, {hi}] (p = {p}) |")
+    (sync,) = [line for line in out if line.startswith("| lift_board (sync)")]
+    assert "**waits** (for iace_split/lift_board, noiace_single/lift_board, noiace_split/lift_board)" in sync
+    assert "+100 vs `act` (p = " in sync
