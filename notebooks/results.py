@@ -27,6 +27,7 @@ from pathlib import Path
 from IPython.display import Markdown, display
 
 from act_iace.evaluation.attention import attention_for_run, pick_attention_run
+from act_iace.evaluation.claims import check, to_brief
 from act_iace.evaluation.curves import curves_figure, load_curves
 from act_iace.evaluation.curves import to_markdown as curves_markdown
 from act_iace.evaluation.plots import attention_figure, success_bars
@@ -59,6 +60,22 @@ if by_mode:
     display(Markdown(to_summary(by_mode)))
 else:
     print(f"no run under {OUTPUTS} has eval/eval_results_<mode>.json for a mode of {MODES}")
+
+# %% [markdown]
+# ## The paper's claims, checked with paired tests
+#
+# Each claim (IACE-split first on asynchronous tasks, IACE-single first on synchronous ones, both ahead
+# of ACT and of their ablations over the two kinds) as paired comparisons on the same training and
+# evaluation seeds (`act_iace.evaluation.claims`; every comparison: `python -m
+# act_iace.evaluation.claims <dir> --mode chunk25,ensemble`). Runs without per-episode outcomes pair
+# with nothing, so their claims wait.
+
+# %%
+claims = [c for mode, _ in by_mode for c in check(find_runs(OUTPUTS, mode=mode), mode)]
+if claims:
+    display(Markdown(to_brief(claims, [mode for mode, _ in by_mode])))
+else:
+    print("no synchronous or asynchronous task in both modes' results under", OUTPUTS)
 
 # %% [markdown]
 # ## Success per task (last stage), error bars = Wilson 95% interval

@@ -41,4 +41,9 @@ def test_results_notebook_runs(tmp_path, monkeypatch, make_run, make_policy_run)
     assert "| `act` | 0.1 (s1 0.1) |" in text  # the curves' last values
     assert "| model | lift_board (sync), chunked (25) |" in text  # the modes' summary: chunk25 only here
     assert "| `act` | 80.0 [" in text  # lift_board chunked 4/5
+    # the claims, chunked only: lift_board has act alone, so its claim waits for the other four
+    assert "| claim | chunked (25) |" in text
+    assert (
+        "| lift_board (sync): `iace_single` ahead of each of the other four models | **waits** (for" in text
+    )
     assert len(images) == 3  # the bar chart, the learning curves and the attention picture
