@@ -170,11 +170,15 @@ class Ordering:
 def orderings(records: Sequence[RunRecord], mode: str | None) -> list[Ordering]:
     """Per task, the models from best to worst success (pooled over each model's own seeds), so that the
     reader sees whether the execution mode changes the order; ties keep MODEL_ORDER."""
-    counts: dict[tuple[str, str], list[tuple[int, int, int]]] = {}
+    by_seed: dict[tuple[str, str, int], list[tuple[int, int]]] = {}
     for rec in records:
         r = rec.result
         if r is not None and r.episodes > 0:
-            counts.setdefault((r.task, r.model), []).append((r.seed, r.successes, r.episodes))
+            by_seed.setdefault((r.task, r.model, r.seed), []).append((r.successes, r.episodes))
+    counts: dict[tuple[str, str], list[tuple[int, int, int]]] = {}
+    for (task, model, seed), found in by_seed.items():
+        if len(found) == 1:  # two evaluated runs of one seed: both left out, as by the paired comparison
+            counts.setdefault((task, model), []).append((seed, *found[0]))
     out = []
     for task in ordered(list({t for t, _ in counts}), TASK_ORDER):
         models = ordered([m for t, m in counts if t == task], MODEL_ORDER)

@@ -104,8 +104,11 @@ def test_orderings_mark_ties(tmp_path, make_run, capsys):
     root = tmp_path / "cpu"
     for m, k in (("act", 3), ("iace_single", 7), ("noiace_single", 3)):
         _write(root, make_run, m, "lift_board", 0, [1] * k + [0] * (10 - k))
+    make_run(root, "noiace_split", "lift_board", 0, {"grasp": 10, "lift": 9}, episodes=10, kind="sync")
+    make_run(root, "noiace_split", "lift_board", 0, {"grasp": 10, "lift": 1}, episodes=10, kind="sync",
+             name="again")  # fmt: skip
     (o,) = orderings(find_runs(root), None)
-    assert [m for m, _, _ in o.models] == ["iace_single", "act", "noiace_single"]
+    assert [m for m, _, _ in o.models] == ["iace_single", "act", "noiace_single"]  # the duplicate left out
     assert main([str(root)]) == 0
     assert "| lift_board | primary | iace_single 70 > act 30 = noiace_single 30 |" in capsys.readouterr().out
 
