@@ -71,7 +71,8 @@ class Claim:
     mode: str | None
     comparisons: list[Comparison]
     expected: int  # comparisons the claim needs
-    missing: list[str] = field(default_factory=list)  # "model/task" cells without paired results
+    # "model/task s0,1": cells (training seeds) that another model of the task has and these lack
+    missing: list[str] = field(default_factory=list)
     verdict: str = UNDECIDED
     # a comparison pairs runs trained in different precisions (on different machines): a confound
     confounded: bool = False
@@ -121,7 +122,10 @@ def _claim(text: str, mode: str | None, comps: list[Comparison], expected: int, 
 def check(records: Sequence[RunRecord], mode: str | None = None, alpha: float = 0.05) -> list[Claim]:
     """The claims of the module docstring, on the tasks of `records`."""
     kind_of = {r.result.task: r.result.kind for r in records if r.result is not None}
-    present = {(r.result.model, r.result.task) for r in records if r.result is not None}
+    present = {(r.result.model, r.result.task, r.result.seed) for r in records if r.result is not None}
+    seeds_of: dict[str, set[int]] = {}  # a task's training seeds: those of any model on it
+    for _, task, seed in present:
+        seeds_of.setdefault(task, set()).add(seed)
     tasks = [t for t in ordered(list(kind_of), TASK_ORDER) if kind_of[t] in CLAIM_KINDS]
     reports: dict[str, list[PairedRow]] = {}
 
@@ -131,7 +135,18 @@ def check(records: Sequence[RunRecord], mode: str | None = None, alpha: float = 
         return next((r for r in reports[rival] if r.model == model and r.task == task), None)
 
     def missing_of(models: Sequence[str], among: Sequence[str]) -> list[str]:
-        return [f"{m}/{t}" for t in among for m in models if (m, t) not in present]
+        """ "model/task s0,1" for each cell that lacks a training seed another model of the task has."""
+        out = []
+        for t in among:
+            for m in models:
+                lacking = [str(x) for x in sorted(seeds_of[t]) if (m, t, x) not in present]
+                if lacking:
+                    out.append(f"{m}/{t} s{','.join(lacking)}")
+        return out
+
+    def unpaired(model: str, rivals: Sequence[str], among: Sequence[str]) -> list[str]:
+        """Cells that are there but pair with nothing (no shared seed, or outcomes not kept)."""
+        return [f"{model}/{t} paired with {r}" for t in among for r in rivals if row(model, r, t) is None]
 
     claims = []
     for task in tasks:
@@ -143,11 +158,7 @@ def check(records: Sequence[RunRecord], mode: str | None = None, alpha: float = 
             if r is not None:
                 comps.append(_pool([r], task, alpha))
         text = f"{task} ({kind_of[task]}): `{best}` ahead of each of the other four models"
-        missing = missing_of([best, *rivals], [task])
-        if not missing and len(comps) < len(rivals):  # all cells there, but some share no seeds
-            missing = [
-                f"{best}/{task} paired with " + ", ".join(m for m in rivals if row(best, m, task) is None)
-            ]
+        missing = missing_of([best, *rivals], [task]) or unpaired(best, rivals, [task])
         claims.append(_claim(text, mode, comps, len(rivals), missing, alpha))
     if tasks:
         scope = " + ".join(tasks)
@@ -156,7 +167,8 @@ def check(records: Sequence[RunRecord], mode: str | None = None, alpha: float = 
                 rows = [r for t in tasks if (r := row(model, rival, t)) is not None]
                 comps = [_pool(rows, " + ".join(r.task for r in rows), alpha)] if rows else []
                 text = f"{scope}, pooled: `{model}` ahead of {what}"
-                claims.append(_claim(text, mode, comps, 1, missing_of([model, rival], tasks), alpha))
+                missing = missing_of([model, rival], tasks) or unpaired(model, [rival], tasks)
+                claims.append(_claim(text, mode, comps, 1, missing, alpha))
     return claims
 
 

@@ -78,8 +78,8 @@ def test_missing_cells_make_a_claim_wait_and_pooled_claims_add_the_tasks(tmp_pat
     claims = check(find_runs(root))
     assert _claim(claims, "handover_can (async)").verdict == "waits"
     assert _claim(claims, "handover_can (async)").missing == [
-        "iace_split/handover_can",
-        "noiace_split/handover_can",
+        "iace_split/handover_can s0",
+        "noiace_split/handover_can s0",
     ]
     pooled = _claim(claims, "handover_can + lift_board, pooled: `iace_single` ahead of `act`")
     (c,) = pooled.comparisons
@@ -139,10 +139,28 @@ def test_cli_without_sync_or_async_results_says_so(tmp_path, capsys):
     assert exit_.value.code == 2 and err.startswith("claims: error: results: no synchronous or asynchronous")
 
 
-def test_cells_that_share_no_training_seed_are_named(tmp_path, make_run):
+def test_a_claim_waits_for_the_seeds_other_models_have(tmp_path, make_run):
     root = tmp_path / "cpu"
     for m in MODELS:
-        _write(root, make_run, m, "lift_board", 1 if m == "act" else 0, [1, 0] * 5)
+        _write(root, make_run, m, "lift_board", 0, [1, 0] * 5)
+    _write(root, make_run, "iace_single", "lift_board", 1, [1, 0] * 5)
+    _write(root, make_run, "act", "lift_board", 1, [1, 0] * 5)
+    claim = _claim(check(find_runs(root)), "lift_board (sync)")
+    assert claim.verdict == "waits" and len(claim.comparisons) == 4
+    assert claim.missing == [
+        "iace_split/lift_board s1",
+        "noiace_single/lift_board s1",
+        "noiace_split/lift_board s1",
+    ]
+    assert {c.rival: c.seeds for c in claim.comparisons}["act"] == [0, 1]
+
+
+def test_cells_without_per_episode_outcomes_are_named(tmp_path, make_run):
+    root = tmp_path / "cpu"
+    for m in MODELS[1:]:
+        _write(root, make_run, m, "lift_board", 0, [1, 0] * 5)
+    # results from before per-episode outcomes were kept: nothing to pair with
+    make_run(root, "act", "lift_board", 0, {"grasp": 10, "lift": 5}, episodes=10, kind="sync")
     claim = _claim(check(find_runs(root)), "lift_board (sync)")
     assert claim.verdict == "waits" and len(claim.comparisons) == 3
     assert claim.missing == ["iace_single/lift_board paired with act"]
@@ -160,5 +178,8 @@ def test_brief_format_is_a_row_per_claim_and_a_column_per_mode(tmp_path, make_ru
     lo, hi = (f"{100 * x:+.1f}" for x in paired_difference_interval(0, 10, 0, 0))
     assert row.endswith(f"| **holds**, confounded by precision: +100.0 [{lo}, {hi}] (p = {p}) |")
     (sync,) = [line for line in out if line.startswith("| lift_board (sync)")]
-    assert "**waits** (for iace_split/lift_board, noiace_single/lift_board, noiace_split/lift_board)" in sync
+    assert (
+        "**waits** (for iace_split/lift_board s0, noiace_single/lift_board s0, noiace_split/lift_board s0)"
+        in sync
+    )
     assert "+100 vs `act` (p = " in sync
