@@ -203,6 +203,12 @@ def orderings(records: Sequence[RunRecord], mode: str | None) -> list[Ordering]:
     return out
 
 
+def _qualifiers(cl: Claim) -> str:
+    """What follows a verdict: the cells it waits for, and the precision confound."""
+    text = f" (for {', '.join(cl.missing)})" if cl.missing else ""
+    return text + (", confounded by precision" if cl.confounded else "")
+
+
 def _pct(x: float) -> str:
     return f"{100 * x:+.1f}"
 
@@ -219,8 +225,7 @@ def to_markdown(claims: list[Claim], alpha: float, orders: Sequence[Ordering] = 
         "|---|---|---|---|---:|---|---|---:|---|",
     ]
     for cl in claims:
-        verdict = cl.verdict + (f" (for {', '.join(cl.missing)})" if cl.missing else "")
-        verdict += ", confounded by precision" if cl.confounded else ""
+        verdict = cl.verdict + _qualifiers(cl)
         first = True
         for c in cl.comparisons or [None]:
             head = f"{mode_title(cl.mode)} | {cl.text} | **{verdict}**" if first else " | | "
@@ -251,11 +256,7 @@ def to_markdown(claims: list[Claim], alpha: float, orders: Sequence[Ordering] = 
 
 
 def _brief_cell(cl: Claim) -> str:
-    text = f"**{cl.verdict}**"
-    if cl.missing:
-        text += f" (for {', '.join(cl.missing)})"
-    if cl.confounded:
-        text += ", confounded by precision"
+    text = f"**{cl.verdict}**" + _qualifiers(cl)
     if cl.expected == 1 and cl.comparisons:
         (c,) = cl.comparisons
         scope = "" if " + " in c.scope or not cl.missing else f" ({c.scope} alone)"
