@@ -7,7 +7,8 @@ Every script (`train.py`, `eval.py`, `record.py`, `experiments/*.py`) and every 
 A *user error* is a mistake in what the user asked for or gave us: missing data or run directory, an
 unknown name, a bad config value, a malformed file (`UserError`, `EpisodeFormatError`, a missing file,
 Hydra's and OmegaConf's config errors, a failed step of a driver). Anything else is a bug and is
-re-raised untouched, so Python prints its traceback (exit code 1).
+re-raised untouched, so Python prints its traceback (exit code 1). A job that *stopped on request*
+(`Stopped`: training after SIGTERM/SIGINT, its checkpoint saved) prints one line and exits 128 + the signal.
 
 `--debug` anywhere on the command line, or `HYDRA_FULL_ERROR=1` set by the user, shows the full
 traceback of user errors too. To see Hydra's errors as exceptions (not its own printed report), `run_main`
@@ -36,6 +37,15 @@ _OURS = "ACT_IACE_SET_HYDRA_FULL_ERROR"  # marks HYDRA_FULL_ERROR as set by run_
 class UserError(ValueError):
     """A problem with the user's input; `str(err)` is the one line that is shown. A ValueError, so that
     callers that catch bad values keep working."""
+
+
+class Stopped(Exception):
+    """A job that stopped on request (a signal) after saving what a rerun continues from. `run_main` prints
+    `<prog>: <message>` and exits with `exit_code` (128 + the signal number, as a shell reports it)."""
+
+    def __init__(self, message: str, exit_code: int) -> None:
+        super().__init__(message)
+        self.exit_code = exit_code
 
 
 def one_line(text: str) -> str:
@@ -125,6 +135,9 @@ def run_main(main: Callable[[], Any], prog: str, argv: list[str] | None = None) 
     stderr, sys.stderr = sys.stderr, _WithoutHydraJobLine(sys.stderr)
     try:
         return main()
+    except Stopped as err:
+        print(f"{prog}: {one_line(str(err))}", file=stderr)
+        raise SystemExit(err.exit_code) from None
     except Exception as err:
         message = user_message(err)
         if message is None:

@@ -11,7 +11,7 @@ from typing import Any
 
 from act_iace.atomic import atomic_write_json, atomic_write_text
 
-RUN_STATUSES = ("running", "complete", "failed")
+RUN_STATUSES = ("running", "complete", "failed", "interrupted")
 
 
 class RunDir:
@@ -50,7 +50,7 @@ class RunDir:
         return json.loads(self.run_json.read_text())
 
     def write_run_json(self, status: str, **fields: Any) -> dict[str, Any]:
-        """Merge `fields` into run.json and set its status (running/complete/failed)."""
+        """Merge `fields` into run.json and set its status (running/complete/failed/interrupted)."""
         if status not in RUN_STATUSES:
             raise ValueError(f"run.json: status {status!r} is not one of {', '.join(RUN_STATUSES)}")
         info = self.read_run_json()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import signal
 import socket
 import time
 from collections.abc import Sequence
@@ -19,6 +20,7 @@ from act_iace.training.precision import cpu_name
 from act_iace.training.run_config import RunConfig
 from act_iace.training.run_dir import RunDir
 from act_iace.training.run_lock import RunLock
+from act_iace.training.stop import StopRequested
 from act_iace.training.trainer import Trainer
 
 
@@ -29,7 +31,8 @@ def _finite_or_none(value: float) -> float | None:
 def run(cfg: RunConfig, run_dir: str | Path, hooks: Sequence[CheckpointHook] = ()) -> dict[str, Any]:
     """Train `cfg` into `run_dir` (continuing from `run_dir/checkpoints/last` when `cfg.resume`).
 
-    Writes config.yaml, norm_stats.json, split.json, run.json (running -> complete | failed),
+    Writes config.yaml, norm_stats.json, split.json, run.json (running -> complete | failed | interrupted,
+    the last after a SIGTERM/SIGINT, with `checkpoints/last` at the step it stopped after),
     metrics.jsonl, tb/ and checkpoints/{last,best}. Returns a summary dict; re-raises any failure after
     recording it in run.json.
     """
@@ -90,6 +93,16 @@ def run(cfg: RunConfig, run_dir: str | Path, hooks: Sequence[CheckpointHook] = (
                 error=None,
             )
         return summary
+    except StopRequested as err:  # checkpoints/last holds the step it stopped after
+        if ctx.is_main:
+            rd.write_run_json(
+                "interrupted",
+                step=err.step,
+                train_wall_s=round(trainer.progress.train_wall_s, 2),
+                error=None,
+                stopped_by=signal.Signals(err.signum).name,
+            )
+        raise
     except BaseException as err:
         if ctx.is_main:
             message = f"{type(err).__name__}: {err}".splitlines()[0] if str(err) else type(err).__name__

@@ -2,15 +2,17 @@
 
 Order of one step (the resume guarantee depends on it): forward -> non-finite check (all ranks) ->
 backward -> clip -> optimizer + scheduler step -> log -> validate (eval mode: z = mu, no dropout, no RNG
-draws) -> checkpoint. `checkpoints/last` stores weights, optimizer, scheduler, every RNG and the data
-position (epoch, samples of it consumed), so a killed run resumed from it replays exactly what the
-uninterrupted run would have done (CPU, same seed, same world size).
+draws) -> checkpoint -> stop if a SIGTERM/SIGINT came (`stop.py`: `checkpoints/last` is then written at
+this step). `checkpoints/last` stores weights, optimizer, scheduler, every RNG and the data position
+(epoch, samples of it consumed), so a killed run resumed from it replays exactly what the uninterrupted
+run would have done (CPU, same seed, same world size).
 """
 
 from __future__ import annotations
 
 import math
 import random
+import signal
 import time
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
@@ -26,6 +28,7 @@ from tqdm import tqdm
 from act_iace.atomic import atomic_write_json
 from act_iace.data.augment import random_shift
 from act_iace.data.loader import BatchLoader
+from act_iace.kill_points import kill_point
 from act_iace.policy import Policy
 from act_iace.training.checkpoint import read_train_state, resolve_checkpoint, write_checkpoint
 from act_iace.training.data_setup import TrainData, build_data
@@ -39,6 +42,7 @@ from act_iace.training.run_config import RunConfig
 from act_iace.training.run_dir import RunDir
 from act_iace.training.sampler import ResumableSampler
 from act_iace.training.state_io import rng_state, set_rng_state
+from act_iace.training.stop import StopOnSignal, StopRequested
 
 
 def seed_everything(seed: int) -> None:
@@ -193,12 +197,14 @@ class Trainer:
         else:
             set_rng_state(rngs[self.ctx.rank])
 
-    def save_last(self) -> Path:
+    def save_last(self, hooks: bool = True) -> Path:
+        """Write `checkpoints/last`; then the checkpoint hooks, unless `hooks` is False (a stop on a signal
+        saves at any step, and a hook, e.g. scoring by sim success, is not what a stopping job should run)."""
         state = self._train_state()  # collective under DDP: every rank calls it
         if not self.ctx.is_main:
             return self.dir.last
         path = write_checkpoint(self.dir.last, self.policy.save, state)
-        for hook in self.hooks:
+        for hook in self.hooks if hooks else ():
             score = hook(self.progress.step, path)
             if score is not None:
                 self.logger.log(self.progress.step, {"hook/score": score})
@@ -283,6 +289,12 @@ class Trainer:
 
     # ---- loop ----------------------------------------------------------------------------------
     def fit(self) -> dict[str, Any]:
+        """Train to `total_steps`; on SIGTERM/SIGINT save `checkpoints/last` after the step in progress and
+        raise `StopRequested` (see `stop.py`)."""
+        with StopOnSignal() as stop:
+            return self._fit(stop)
+
+    def _fit(self, stop: StopOnSignal) -> dict[str, Any]:
         t, p = self.cfg.train, self.progress
         bar = tqdm(
             total=self.total_steps,
@@ -324,10 +336,18 @@ class Trainer:
                             self.save_best()
                 if t.keep_every_steps and (p.step % t.keep_every_steps == 0 or final):
                     self.save_snapshot()
-                if self._due(t.ckpt_every_steps, epoch_end, final):
+                saved = self._due(t.ckpt_every_steps, epoch_end, final)
+                if saved:
                     self.save_last()
                 if final:
                     break
+                kill_point("train_step")  # the fault tests' SIGTERM at an exact step
+                if broadcast_flag(stop.signum is not None, self.ctx):  # every rank stops at the same step
+                    if not saved:
+                        self.save_last(hooks=False)
+                    bar.close()
+                    self.logger.close()
+                    raise StopRequested(stop.signum or signal.SIGTERM, p.step, str(self.dir.last))
         bar.close()
         if p.best_step < 0:  # no validation data: best is the final policy
             p.best_step = p.step
