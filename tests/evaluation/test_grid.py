@@ -33,6 +33,10 @@ def test_plan_follows_run_state(tmp_path, make_run):
     assert (plan(cell).action, plan(cell).restart) == ("train", True)  # killed before its first checkpoint
     (cell.run_dir / "checkpoints" / "last").mkdir(parents=True)
     assert (plan(cell).action, plan(cell).restart) == ("resume", False)
+    stopped = {"model": "act", "task": "lift_board", "seed": 0, "status": "interrupted", "step": 7,
+               "stopped_by": "SIGTERM"}  # fmt: skip
+    (cell.run_dir / "run.json").write_text(json.dumps(stopped))  # train.py after a SIGTERM
+    assert (plan(cell).action, plan(cell).restart) == ("resume", False)
     (cell.run_dir / "run.json").write_text(json.dumps({"model": "act", "task": "lift_board", "seed": 0,
                                                        "status": "complete"}))  # fmt: skip
     assert plan(cell).action == "eval"
