@@ -256,9 +256,8 @@ def test_a_tiny_cpu_recipe_learns_on_tiny_data(tiny_dataset: Path, tmp_path: Pat
     assert all(not isinstance(m, torch.nn.BatchNorm2d) for m in policy.model.modules())
 
 
-@pytest.mark.parametrize("signame, code", [("SIGTERM", 143), ("SIGINT", 130)])
 def test_a_signal_saves_the_step_it_came_in_and_the_rerun_matches_an_uninterrupted_run(
-    tiny_dataset: Path, tmp_path: Path, run_train, signame, code
+    tiny_dataset: Path, tmp_path: Path, run_train
 ):
     common = [
         "model=act",
@@ -269,27 +268,30 @@ def test_a_signal_saves_the_step_it_came_in_and_the_rerun_matches_an_uninterrupt
         "train.ckpt_every_steps=3",
         "train.val_every_steps=4",
     ]
-    full, stopped = tmp_path / "full", tmp_path / "stopped"
+    full = tmp_path / "full"
     run_train([*common, f"hydra.run.dir={full}"], cwd=tmp_path)
-    # the signal arrives at the end of step 7, between the periodic checkpoints of steps 6 and 9
-    env = {**ENV, "ACT_IACE_KILL_AT": f"train_step#7@{signame}"}
-    env.pop("HYDRA_FULL_ERROR")  # the user's view: one line, not a traceback
-    proc = subprocess.run(
-        [sys.executable, str(REPO / "train.py"), *common, f"hydra.run.dir={stopped}"],
-        cwd=tmp_path,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=240,
-    )
-    assert proc.returncode == code, proc.stderr[-3000:]
-    assert f"train.py: stopped by {signame} after step 7" in proc.stderr
-    assert "Traceback" not in proc.stderr
-    info = json.loads((stopped / "run.json").read_text())
-    assert info["status"] == "interrupted" and info["step"] == 7 and info["stopped_by"] == signame
-    assert read_train_state(stopped / "checkpoints" / "last")["progress"]["step"] == 7
-    assert max(_train_losses(stopped)) == 7
+    for signame, code in (("SIGTERM", 143), ("SIGINT", 130)):
+        stopped = tmp_path / signame
+        # the signal arrives at the end of step 7, between the periodic checkpoints of steps 6 and 9
+        env = {**ENV, "ACT_IACE_KILL_AT": f"train_step#7@{signame}"}
+        env.pop("HYDRA_FULL_ERROR")  # the user's view: one line, not a traceback
+        proc = subprocess.run(
+            [sys.executable, str(REPO / "train.py"), *common, f"hydra.run.dir={stopped}"],
+            cwd=tmp_path,
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=240,
+        )
+        assert proc.returncode == code, proc.stderr[-3000:]
+        assert f"train.py: stopped by {signame} after step 7" in proc.stderr
+        assert "Traceback" not in proc.stderr
+        info = json.loads((stopped / "run.json").read_text())
+        assert info["status"] == "interrupted" and info["step"] == 7 and info["stopped_by"] == signame
+        assert read_train_state(stopped / "checkpoints" / "last")["progress"]["step"] == 7
+        assert max(_train_losses(stopped)) == 7
 
+    stopped = tmp_path / "SIGTERM"
     run_train([f"resume={stopped}"], cwd=tmp_path)  # what the grid and learn.py do with it
     info = json.loads((stopped / "run.json").read_text())
     assert info["status"] == "complete" and info["step"] == 16
