@@ -39,9 +39,11 @@ class UserError(ValueError):
     callers that catch bad values keep working."""
 
 
-class Stopped(Exception):
+class Stopped(BaseException):
     """A job that stopped on request (a signal) after saving what a rerun continues from. `run_main` prints
-    `<prog>: <message>` and exits with `exit_code` (128 + the signal number, as a shell reports it)."""
+    `<prog>: <message>` and exits with `exit_code` (128 + the signal number, as a shell reports it). Not an
+    Exception, like KeyboardInterrupt: a Hydra sweep records an Exception as a failed job and goes on to the
+    next one, where a stop must end the sweep."""
 
     def __init__(self, message: str, exit_code: int) -> None:
         super().__init__(message)

@@ -19,20 +19,23 @@ Two kinds of cell:
 
 from __future__ import annotations
 
+import contextlib
 import fcntl
 import json
 import os
 import shlex
 import shutil
+import signal
 import subprocess
 import sys
+import threading
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from act_iace.evaluation.runs import load_run, parse_eval_results, results_name
-from act_iace.user_errors import UserError
+from act_iace.user_errors import Stopped, UserError
 
 ACTIONS = ("skip", "export", "eval", "resume", "train")
 RECORD, TRAIN, EVAL = "record.py", "train.py", "eval.py"  # the entry points a cell runs
@@ -414,6 +417,49 @@ def describe(cell: Cell, p: Plan) -> str:
     return f"grid {cell.model}/{cell.task}/s{cell.seed}: {p.action}{detail}"
 
 
+# what a stop of the grid passes on to its step: a closed terminal (SIGHUP) stops it as a SIGTERM does
+FORWARDED = {signal.SIGTERM: signal.SIGTERM, signal.SIGINT: signal.SIGINT, signal.SIGHUP: signal.SIGTERM}
+
+
+def run_step(cmd: Sequence[str], cwd: Path) -> None:
+    """`subprocess.run(cmd, cwd=cwd, check=True)`, but a SIGTERM, Ctrl-C or SIGHUP given to this process
+    is passed on to the step and the step is waited for, so that `train.py` saves the step it is on
+    (act_iace/training/stop.py) instead of being killed a moment later (what `subprocess.run` does on
+    KeyboardInterrupt); then `Stopped` ends the sweep with 128 + the signal. The step runs in its own
+    session, so a terminal's Ctrl-C reaches it once, through us; a second signal is passed on too (the
+    step then stops at once). A signal this process ignores (`nohup`: SIGHUP) stays ignored."""
+    proc = subprocess.Popen(list(cmd), cwd=cwd, start_new_session=True)
+    received: list[int] = []
+
+    def forward(signum: int, frame: object) -> None:
+        received.append(signum)
+        with contextlib.suppress(ProcessLookupError):
+            proc.send_signal(FORWARDED[signum])
+
+    previous: dict[int, Any] = {}
+    if threading.current_thread() is threading.main_thread():
+        for s in FORWARDED:
+            if signal.getsignal(s) is not signal.SIG_IGN:
+                previous[s] = signal.signal(s, forward)
+    try:
+        code = proc.wait()
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler if handler is not None else signal.SIG_DFL)
+        if proc.poll() is None:  # an error of our own while waiting: leave no step behind
+            proc.kill()
+            proc.wait()
+    if received:
+        name = signal.Signals(received[0]).name
+        raise Stopped(
+            f"stopped by {name} (passed on to {Path(cmd[1]).name}, which exited with {code}); rerun the "
+            f"same command to continue",
+            exit_code=128 + received[0],
+        )
+    if code != 0:
+        raise subprocess.CalledProcessError(code, list(cmd))
+
+
 def run_cell(cell: Cell, repo_root: Path, dry_run: bool = False, log: Callable[[str], None] = print) -> str:
     """Plan and run one cell; returns the action taken. A failing step raises CalledProcessError."""
     p = plan(cell)
@@ -429,9 +475,9 @@ def run_cell(cell: Cell, repo_root: Path, dry_run: bool = False, log: Callable[[
         if cmd[1] == RECORD:
             with _DemoLock(cell.demos.root / cell.demos.directory):
                 if cell.demos.missing():  # another cell may have recorded them meanwhile
-                    subprocess.run(cmd, cwd=repo_root, check=True)
+                    run_step(cmd, repo_root)
             continue
-        subprocess.run(cmd, cwd=repo_root, check=True)
+        run_step(cmd, repo_root)
         if cmd[1] == EVAL and cell.modes is not None:
             keep_mode(cell.run_dir, next(modes))
     if dry_run or cell.modes is None:

@@ -20,12 +20,11 @@ from __future__ import annotations
 import argparse
 import json
 import shutil
-import subprocess
 import sys
 import time
 from pathlib import Path
 
-from cells import Cell, run_cell  # experiments/cells.py (this script's folder)
+from cells import Cell, run_cell, run_step  # experiments/cells.py (this script's folder)
 
 from act_iace.policy import CONFIG_FILE, has_weights
 
@@ -77,7 +76,7 @@ def main(argv: list[str] | None = None) -> int:
 
     def step(title: str, cmd: list[str]) -> None:
         print(f"\n== [{time.time() - t0:6.0f} s] {title}\n$ {' '.join(cmd)}", flush=True)
-        subprocess.run(cmd, cwd=REPO_ROOT, check=True)
+        run_step(cmd, REPO_ROOT)  # a Ctrl-C reaches the step once, and is waited for
 
     # record.py is resumable: finished episodes are kept, so a rerun records nothing.
     step(f"record {args.demos} {args.task} demos", [

@@ -1,10 +1,15 @@
 import json
+import os
+import signal
 import subprocess
+import sys
+import threading
+import time
 from pathlib import Path
 
 import pytest
 
-from act_iace.user_errors import UserError
+from act_iace.user_errors import Stopped, UserError
 from experiments import cells
 from experiments.cells import (
     RESULT_FILES,
@@ -224,7 +229,8 @@ def test_export_copies_the_small_outputs_and_never_a_checkpoint(tmp_path):
 
 
 def fake_steps(calls):
-    """subprocess.run for run_cell: train.py writes a complete run, eval.py the results of its mode."""
+    """subprocess.run (git) and run_step for run_cell: train.py writes a complete run, eval.py the results of
+    its mode."""
     real = subprocess.run  # git runs for real
 
     def run(cmd, cwd=None, check=False, **kw):
@@ -258,7 +264,9 @@ def test_run_cell_trains_evaluates_each_mode_exports_and_commits_that_path_only(
     (repo / "unrelated.txt").write_text("not ours to commit")
     subprocess.run([*git, "add", "unrelated.txt"], check=True)  # staged, and must stay out of our commit
     calls = []
-    monkeypatch.setattr(cells.subprocess, "run", fake_steps(calls))
+    fake = fake_steps(calls)
+    monkeypatch.setattr(cells.subprocess, "run", fake)  # git
+    monkeypatch.setattr(cells, "run_step", lambda cmd, cwd: fake(cmd, cwd=cwd, check=True))  # the steps
     cell = grid_cell(tmp_path, commit=True)
     logged = []
     assert run_cell(cell, repo, log=logged.append) == "train"
@@ -293,3 +301,41 @@ def test_eval_mode_parsing():
     for bad in ("chunky", "ensemble:3", "chunk:x", "chunk:0"):
         with pytest.raises(UserError, match="eval_modes"):
             EvalMode.parse(bad)
+
+
+def test_a_stop_of_the_grid_is_passed_on_to_its_step_once_and_waited_for(tmp_path):
+    ready, got = tmp_path / "ready", tmp_path / "got"
+    child = "\n".join([
+        "import os, signal, sys, time",
+        "def stop(s, f):",
+        f"    open({str(got)!r}, 'a').write(signal.Signals(s).name + ' ' + str(os.getsid(0)) + '\\n')",
+        "    time.sleep(0.3)  # a checkpoint being written: the grid must wait, not kill",
+        "    sys.exit(128 + s)",
+        "signal.signal(signal.SIGTERM, stop)",
+        f"open({str(ready)!r}, 'w').close()",
+        "time.sleep(60)",
+    ])  # fmt: skip
+    before = signal.getsignal(signal.SIGTERM)
+
+    def stop_the_grid():  # once the step is up and the grid's handler is in place
+        deadline = time.time() + 30
+        while (not ready.exists() or signal.getsignal(signal.SIGTERM) is before) and time.time() < deadline:
+            time.sleep(0.01)
+        os.kill(os.getpid(), signal.SIGTERM)
+
+    thread = threading.Thread(target=stop_the_grid)
+    thread.start()
+    with pytest.raises(Stopped) as stopped:
+        cells.run_step([sys.executable, "-c", child], tmp_path)
+    thread.join()
+    assert stopped.value.exit_code == 143 and "which exited with 143" in str(stopped.value)
+    name, sid = got.read_text().split()  # one line: the signal reached the step once
+    assert name == "SIGTERM" and int(sid) != os.getsid(0)  # own session: no second copy from a terminal
+    assert signal.getsignal(signal.SIGTERM) is before
+
+
+def test_a_step_that_fails_raises_as_subprocess_run_does(tmp_path):
+    cells.run_step([sys.executable, "-c", "pass"], tmp_path)
+    with pytest.raises(subprocess.CalledProcessError) as failed:
+        cells.run_step([sys.executable, "-c", "raise SystemExit(3)"], tmp_path)
+    assert failed.value.returncode == 3
