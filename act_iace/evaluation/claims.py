@@ -35,7 +35,7 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 
 from act_iace.evaluation.paired import PairedRow, compare
-from act_iace.evaluation.runs import RunRecord, load_sources, parse_sources
+from act_iace.evaluation.runs import RunRecord, load_sources, parse_sources, parse_train_seeds
 from act_iace.evaluation.stats import mcnemar_exact_p, paired_difference_interval
 from act_iace.evaluation.table import MODEL_ORDER, TASK_ORDER, mode_title, ordered
 from act_iace.user_errors import UserError, run_main
@@ -289,7 +289,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--alpha", type=float, default=0.05)
     ap.add_argument("--format", choices=["md", "brief", "json"], default="md",
                     help="md: every comparison; brief: a row per claim, a column per mode")  # fmt: skip
+    ap.add_argument(
+        "--train-seeds", default=None, help="only runs of these training seeds, e.g. 0 or 0,1 (default: all)"
+    )
     args = ap.parse_args(argv)
+    train_seeds = parse_train_seeds(args.train_seeds)
     if not 0.0 < args.alpha < 1.0:
         raise UserError(f"--alpha {args.alpha}: must be in (0, 1)")
     modes: list[str | None] = [None]
@@ -300,7 +304,7 @@ def main(argv: list[str] | None = None) -> int:
     claims: list[Claim] = []
     orders: list[Ordering] = []
     for mode in modes:
-        records = load_sources(parse_sources(args.results, mode), mode)
+        records = load_sources(parse_sources(args.results, mode), mode, train_seeds)
         for rec in records:
             for p in rec.problems:
                 print(f"warning: {p}", file=sys.stderr)

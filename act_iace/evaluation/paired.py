@@ -32,7 +32,7 @@ from collections import defaultdict
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 
-from act_iace.evaluation.runs import EvalResult, RunRecord, load_sources, parse_sources
+from act_iace.evaluation.runs import EvalResult, RunRecord, load_sources, parse_sources, parse_train_seeds
 from act_iace.evaluation.stats import mcnemar_exact_p, paired_difference_interval
 from act_iace.evaluation.table import MODEL_ORDER, TASK_ORDER, execution_label, ordered
 from act_iace.user_errors import UserError, run_main
@@ -237,9 +237,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--mode", default=None, help="read eval/eval_results_<MODE>.json (chunk25, ensemble)")
     ap.add_argument("--baseline", default="act", help="the model every other one is paired with")
     ap.add_argument("--format", choices=sorted(FORMATTERS), default="md")
+    ap.add_argument(
+        "--train-seeds", default=None, help="only runs of these training seeds, e.g. 0 or 0,1 (default: all)"
+    )
     args = ap.parse_args(argv)
     sources = parse_sources(args.results, args.mode)
-    report = compare(load_sources(sources, args.mode), baseline=args.baseline, mode=args.mode)
+    records = load_sources(sources, args.mode, parse_train_seeds(args.train_seeds))
+    report = compare(records, baseline=args.baseline, mode=args.mode)
     for p in report.problems:
         print(f"warning: {p}", file=sys.stderr)
     if report.unpaired:

@@ -188,13 +188,41 @@ def base_model(name: str) -> str:
     return name.split("[", 1)[0]
 
 
-def load_sources(sources: Sequence[tuple[str | None, Path]], mode: str | None = None) -> list[RunRecord]:
+def parse_train_seeds(text: str | None) -> frozenset[int] | None:
+    """A command line's ``--train-seeds 0,1`` (None: every seed); a UserError names a bad value."""
+    if text is None:
+        return None
+    try:
+        seeds = frozenset(int(t) for t in text.split(",") if t.strip())
+    except ValueError:
+        raise UserError(f"--train-seeds {text!r}: give training seeds as integers, e.g. 0 or 0,1") from None
+    if not seeds:
+        raise UserError(f"--train-seeds {text!r}: no seed named")
+    return seeds
+
+
+def training_seed(rec: RunRecord) -> int | None:
+    """The training seed of a run: its evaluation's, else run.json's (None when neither says)."""
+    if rec.result is not None:
+        return rec.result.seed
+    seed = (rec.run or {}).get("seed")
+    return seed if isinstance(seed, int) else None
+
+
+def load_sources(
+    sources: Sequence[tuple[str | None, Path]],
+    mode: str | None = None,
+    train_seeds: frozenset[int] | None = None,
+) -> list[RunRecord]:
     """The runs of several results directories; a labelled directory's models are renamed
     ``<model>[<label>]`` so that a variant (e.g. the capacity-matched IACE) is its own row, not a
-    duplicate of the default run of the same (model, task, seed)."""
+    duplicate of the default run of the same (model, task, seed). `train_seeds` keeps only the runs of
+    those training seeds (e.g. the seeds every cell has while a grid fills in the next one)."""
     records = []
     for label, root in sources:
         for rec in find_runs(root, mode):
+            if train_seeds is not None and training_seed(rec) not in train_seeds:
+                continue
             if label is not None and rec.result is not None:
                 rec.result = dataclasses.replace(rec.result, model=variant_name(rec.result.model, label))
             records.append(rec)

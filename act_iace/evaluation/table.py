@@ -38,6 +38,7 @@ from act_iace.evaluation.runs import (
     base_model,
     load_sources,
     parse_sources,
+    parse_train_seeds,
     results_name,
 )
 from act_iace.evaluation.stats import CellStats, pool_seeds
@@ -430,7 +431,11 @@ def main(argv: list[str] | None = None) -> int:
         help="comma-separated modes side by side, each task's overall success only (markdown)",
     )
     ap.add_argument("--capacity", type=Path, default=None, help="with --summary: `bench capacity` JSON")
+    ap.add_argument(
+        "--train-seeds", default=None, help="only runs of these training seeds, e.g. 0 or 0,1 (default: all)"
+    )
     args = ap.parse_args(argv)
+    train_seeds = parse_train_seeds(args.train_seeds)
     if args.summary is not None and (args.mode is not None or args.format != "md"):
         raise UserError("--summary: takes its modes itself and prints markdown (no --mode, no --format)")
     if args.capacity is not None and args.summary is None:
@@ -444,7 +449,8 @@ def main(argv: list[str] | None = None) -> int:
     tables: list[tuple[str | None, ResultsTable]] = []
     for mode in modes:
         sources = parse_sources(args.outputs, mode)
-        table = build_table(load_sources(sources, mode), checkpoint=args.checkpoint, mode=mode)
+        records = load_sources(sources, mode, train_seeds)
+        table = build_table(records, checkpoint=args.checkpoint, mode=mode)
         for p in table.problems:
             print(f"warning: {p}", file=sys.stderr)
         if not table.cells:

@@ -118,6 +118,7 @@ def test_orderings_mark_ties(tmp_path, make_run, capsys):
     [
         (["--alpha", "1.5"], "--alpha 1.5: must be in (0, 1)"),
         (["--mode", ","], "--mode ',': no mode named"),
+        (["--train-seeds", "0,x"], "--train-seeds '0,x': give training seeds as integers, e.g. 0 or 0,1"),
     ],
 )
 def test_cli_bad_options_are_one_line_and_exit_2(tmp_path, argv, message, capsys):
@@ -153,6 +154,23 @@ def test_a_claim_waits_for_the_seeds_other_models_have(tmp_path, make_run):
         "noiace_split/lift_board s1",
     ]
     assert {c.rival: c.seeds for c in claim.comparisons}["act"] == [0, 1]
+
+
+def test_train_seeds_decide_on_the_seeds_every_cell_has(tmp_path, make_run, capsys):
+    root = tmp_path / "cpu"
+    for m in MODELS:  # seed 0 complete, iace_single clearly first
+        _write(root, make_run, m, "lift_board", 0, [1] * 10 if m == "iace_single" else [0] * 10)
+    _write(root, make_run, "act", "lift_board", 1, [1] * 10)  # seed 1 under way
+
+    def lift_board_claim(argv):
+        assert main([str(root), "--format", "json", *argv]) == 0
+        claims = json.loads(capsys.readouterr().out)["claims"]
+        (claim,) = [c for c in claims if c["text"].startswith("lift_board (")]
+        return claim
+
+    assert lift_board_claim([])["verdict"] == "waits"
+    first = lift_board_claim(["--train-seeds", "0"])
+    assert first["verdict"] == "holds" and {tuple(c["seeds"]) for c in first["comparisons"]} == {(0,)}
 
 
 def test_cells_without_per_episode_outcomes_are_named(tmp_path, make_run):

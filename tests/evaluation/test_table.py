@@ -123,6 +123,18 @@ def test_cli_writes_each_format(outputs, tmp_path, capsys):
         main([str(outputs), "--mode", "chunk7"])
     with pytest.raises(UserError, match="--mode: 'a/b' is not a mode tag"):
         main([str(outputs), "--mode", "a/b"])
+    with pytest.raises(UserError, match="--train-seeds '': no seed named"):
+        main([str(outputs), "--train-seeds", ""])
+
+
+def test_train_seeds_keep_only_those_runs(outputs, tmp_path, capsys):
+    assert main([str(outputs), "--format", "csv", "--train-seeds", "1"]) == 0
+    rows = [r.split(",") for r in capsys.readouterr().out.strip().splitlines()[1:]]
+    filled = {(r[1], r[2], r[3]): (r[7], r[8], r[9]) for r in rows if r[4]}
+    # only iace_split has a seed-1 run (5/10 placed); every other cell is missing, no other task is left
+    assert filled == {("fold_towel", s, "iace_split"): (k, "10", "1") for s, k in
+                      (("fold", "10"), ("pick", "8"), ("place", "5"))}  # fmt: skip
+    assert {r[1] for r in rows} == {"fold_towel"}
 
 
 def test_evaluated_unfinished_run_is_used_and_flagged(tmp_path, make_run):
