@@ -25,12 +25,12 @@ SIGNALS = (signal.SIGTERM, signal.SIGINT)
 class StopRequested(Stopped):
     """Raised by the trainer after saving `checkpoints/last` at `step` because signal `signum` came."""
 
-    def __init__(self, signum: int, step: int, checkpoint: str) -> None:
+    def __init__(self, signum: int, step: int, run_dir: str) -> None:
         self.signum, self.step = signum, step
         name = signal.Signals(signum).name
         super().__init__(
-            f"stopped by {name} after step {step}; {checkpoint} holds that step, rerun the same command "
-            f"(or `train.py resume=<run dir>`) to continue",
+            f"stopped by {name} after step {step}, saved in {run_dir}/checkpoints/last; continue with "
+            f"python train.py resume={run_dir}",
             exit_code=128 + signum,
         )
 

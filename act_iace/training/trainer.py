@@ -347,7 +347,7 @@ class Trainer:
                         self.save_last(hooks=False)
                     bar.close()
                     self.logger.close()
-                    raise StopRequested(stop.signum or signal.SIGTERM, p.step, str(self.dir.last))
+                    raise StopRequested(stop.signum or signal.SIGTERM, p.step, str(self.dir.root))
         bar.close()
         if p.best_step < 0:  # no validation data: best is the final policy
             p.best_step = p.step

@@ -284,7 +284,8 @@ def test_a_signal_saves_the_step_it_came_in_and_the_rerun_matches_an_uninterrupt
             timeout=240,
         )
         assert proc.returncode == code, proc.stderr[-3000:]
-        assert f"train.py: stopped by {signame} after step 7" in proc.stderr
+        said = f"train.py: stopped by {signame} after step 7, saved in {stopped}/checkpoints/last; continue "
+        assert said + f"with python train.py resume={stopped}\n" in proc.stderr
         assert "Traceback" not in proc.stderr
         info = json.loads((stopped / "run.json").read_text())
         assert info["status"] == "interrupted" and info["step"] == 7 and info["stopped_by"] == signame

@@ -46,14 +46,14 @@ def test_outside_the_main_thread_it_installs_nothing():
 
 def test_run_main_prints_one_line_and_exits_128_plus_the_signal(capsys):
     def main():
-        raise StopRequested(signal.SIGTERM, 1234, "outputs/x/checkpoints/last")
+        raise StopRequested(signal.SIGTERM, 1234, "outputs/x")
 
     with pytest.raises(SystemExit) as exit_info:
         run_main(main, "train.py", argv=["train.py"])
     assert exit_info.value.code == 143
     err = capsys.readouterr().err.strip().splitlines()
     assert err == [
-        "train.py: stopped by SIGTERM after step 1234; outputs/x/checkpoints/last holds that step, rerun the "
-        "same command (or `train.py resume=<run dir>`) to continue"
+        "train.py: stopped by SIGTERM after step 1234, saved in outputs/x/checkpoints/last; continue with "
+        "python train.py resume=outputs/x"
     ]
     assert issubclass(StopRequested, Stopped)
