@@ -89,9 +89,12 @@ def outcomes(r: EvalResult) -> dict[int, int] | None:
     return dict(zip((int(s) for s in seeds), (int(v) for v in success)))
 
 
-def compare(records: Sequence[RunRecord], baseline: str = "act", mode: str | None = None) -> PairedReport:
-    """Pair every model's episodes with `baseline`'s, per task; see the module docstring."""
-    problems: list[str] = []
+def index_results(
+    records: Sequence[RunRecord], problems: list[str]
+) -> tuple[dict[tuple[str, str], dict[int, EvalResult]], dict[tuple[str, str, int], str]]:
+    """{(model, task): {training seed: result}} and {(model, task, seed): run.json precision} of the
+    evaluated runs; the records' problems, and one line per (model, task, seed) evaluated more than once
+    (all of its runs excluded), are appended to `problems`."""
     by_key: dict[tuple[str, str, int], list[EvalResult]] = defaultdict(list)
     precision_of: dict[tuple[str, str, int], str] = {}
     for rec in records:
@@ -106,6 +109,13 @@ def compare(records: Sequence[RunRecord], baseline: str = "act", mode: str | Non
             problems.append(f"{model}/{task} seed {seed}: {len(group)} evaluated runs; all excluded")
             continue
         results[(model, task)][seed] = group[0]
+    return results, precision_of
+
+
+def compare(records: Sequence[RunRecord], baseline: str = "act", mode: str | None = None) -> PairedReport:
+    """Pair every model's episodes with `baseline`'s, per task; see the module docstring."""
+    problems: list[str] = []
+    results, precision_of = index_results(records, problems)
 
     unpaired: set[str] = set()
     cache: dict[tuple[str, str, int], dict[int, int] | None] = {}

@@ -1,0 +1,96 @@
+import json
+
+import pytest
+
+from act_iace.evaluation.runs import find_runs
+from act_iace.evaluation.seed_spread import compare, main, summary
+from act_iace.evaluation.stats import mcnemar_exact_p, paired_difference_interval
+
+CHUNK = {"mode": "chunk", "chunk_steps": 25}
+
+
+def write(
+    root, model, seed, outcomes, make_run, precision="fp32", execution=CHUNK, first_seed=100000, kept=True
+):
+    """A lift_board run of `model` trained on `seed` whose eval keeps `outcomes` (`kept=False`: an older
+    file that kept only the totals)."""
+    n = len(outcomes)
+    counts = {"grasp": n, "lift": sum(outcomes)}
+    run = make_run(root, model, "lift_board", seed, counts, episodes=n, kind="sync")
+    doc = json.loads((run / "run.json").read_text())
+    (run / "run.json").write_text(json.dumps({**doc, "precision": precision}))
+    path = run / "eval" / "eval_results.json"
+    doc = json.loads(path.read_text())
+    doc.update(eval_seeds=list(range(first_seed, first_seed + n)), execution=execution)
+    if kept:
+        doc["per_episode_success"] = list(outcomes)
+    path.write_text(json.dumps(doc))
+    return run
+
+
+def test_every_pair_of_training_seeds_on_the_same_episodes(tmp_path, make_run):
+    write(tmp_path, "act", 0, [1, 1, 1, 1, 0, 1], make_run, precision="bf16")
+    write(tmp_path, "act", 1, [0, 0, 0, 1, 0, 1], make_run)
+    write(tmp_path, "act", 2, [0, 1, 1, 0], make_run, first_seed=100002)  # episodes 100002..100005
+    write(tmp_path, "iace_split", 0, [1, 0], make_run)  # one seed only: no row
+    report = compare(find_runs(tmp_path))
+    rows = {(r.seed_a, r.seed_b): r for r in report.rows}
+    assert list(rows) == [(0, 1), (0, 2), (1, 2)] and {r.model for r in report.rows} == {"act"}
+    r = rows[(0, 1)]
+    # (s0, s1) per episode: (1,0) (1,0) (1,0) (1,1) (0,0) (1,1) -> a=2 b=3 c=0 d=1
+    assert (r.pairs, r.b, r.c, r.rate_a, r.rate_b) == (6, 3, 0, 5 / 6, 2 / 6)
+    assert r.diff == pytest.approx(0.5) and r.p_value == pytest.approx(mcnemar_exact_p(3, 0)) == 0.25
+    assert (r.ci_low, r.ci_high) == pytest.approx(paired_difference_interval(2, 3, 0, 1))
+    assert r.precision == "bf16 vs fp32" and rows[(1, 2)].precision == "fp32"
+    # s0 vs s2 on episodes 100002..100005: (1,0) (1,1) (0,1) (1,0) -> b=2 c=1
+    r02 = rows[(0, 2)]
+    assert (r02.pairs, r02.b, r02.c) == (4, 2, 1) and r02.diff == pytest.approx(0.25)
+    [s] = summary(report)
+    assert (s["seed_pairs"], s["decided"]) == (3, 0)  # no seed pair reaches p < 0.05 with so few episodes
+    assert (s["largest"]["seed_a"], s["largest"]["seed_b"]) == (0, 1)
+    assert summary(compare(find_runs(tmp_path), alpha=0.3))[0]["decided"] == 1  # the 0.25 one
+
+
+def test_unpairable_runs_are_named_not_paired(tmp_path, make_run, capsys):
+    write(tmp_path, "act", 0, [1, 0, 1], make_run)
+    write(tmp_path, "act", 1, [1, 1, 1], make_run, execution={"mode": "ensemble", "k": 0.01})
+    write(tmp_path, "noiace_split", 0, [1, 0, 1], make_run)
+    write(tmp_path, "noiace_split", 1, [1, 0, 1], make_run, first_seed=200000)
+    write(tmp_path, "iace_single", 0, [1, 0, 1], make_run)
+    write(tmp_path, "iace_single", 1, [1, 1, 0], make_run, kept=False)
+    report = compare(find_runs(tmp_path))
+    assert report.rows == []
+    text = "\n".join(report.problems)
+    assert "act/lift_board: seeds 0 and 1 ran different executions" in text
+    assert "noiace_split/lift_board: seeds 0 and 1 share no evaluation seed" in text
+    assert "iace_single/lift_board s1: no per-episode outcomes" in text
+    with pytest.raises(SystemExit) as e:
+        main_cli([str(tmp_path)])
+    assert e.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("error:") == 1 and "no model has two evaluated training seeds" in err
+
+
+def test_cli_markdown_json_and_bad_options(tmp_path, make_run, capsys):
+    write(tmp_path, "act", 0, [1] * 10 + [0] * 2, make_run)
+    write(tmp_path, "act", 1, [0] * 10 + [0] * 2, make_run)
+    assert main([str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    row = [x for x in out.splitlines() if x.startswith("| lift_board | act |")]
+    assert len(row) == 1 and "| 0 - 1 | 12 | 83.3 | 0.0 | +83.3 [" in row[0]
+    assert row[0].endswith("| 10 | 0 | 0.00195 | fp32 |")
+    assert "1 of 1 seed pairs decided; largest gap +83 points (`act` s0 - s1" in out
+    assert main([str(tmp_path), "--format", "json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["summary"][0]["decided"] == 1 and doc["rows"][0]["b"] == 10
+    for bad, needle in ((["--alpha", "1.5"], "--alpha 1.5"), (["--train-seeds", "x"], "--train-seeds")):
+        with pytest.raises(SystemExit) as e:
+            main_cli([str(tmp_path), *bad])
+        assert e.value.code == 2 and needle in capsys.readouterr().err
+
+
+def main_cli(argv):
+    """The module's command line as `python -m` runs it: user errors become one line and exit 2."""
+    from act_iace.user_errors import run_main
+
+    return run_main(lambda: main(argv), "seed_spread", argv)
