@@ -179,14 +179,14 @@ def main(argv: list[str] | None = None) -> int:
     sources = parse_sources(args.results, args.mode)
     records = load_sources(sources, args.mode, parse_train_seeds(args.train_seeds))
     report = compare(records, mode=args.mode, alpha=args.alpha)
-    for p in report.problems:
-        print(f"warning: {p}", file=sys.stderr)
-    if not report.rows:
-        where = ", ".join(args.results)
-        raise UserError(f"no model has two evaluated training seeds with per-episode outcomes on the same "
-                        f"evaluation seeds in {where}")  # fmt: skip
-    sys.stdout.write(FORMATTERS[args.format](report))
-    return 0
+    sys.stderr.write("".join(f"warning: {p}\n" for p in report.problems))
+    if report.rows:
+        sys.stdout.write(FORMATTERS[args.format](report))
+        return 0
+    raise UserError(
+        "no model has two evaluated training seeds with per-episode outcomes on the same "
+        f"evaluation seeds in {', '.join(args.results)}"
+    )
 
 
 if __name__ == "__main__":
