@@ -61,6 +61,7 @@ class TrainConfig:
     epochs: int | None = 100
     max_steps: int | None = None  # stop after this many steps (whichever of epochs/max_steps comes first)
     val_fraction: float = 0.2  # episodes held out for the validation loss (seeded split by episode)
+    split_seed: int | None = None  # seed of that split; None: the run's `seed` (which then moves it too)
     val_every_steps: int = 0  # 0: once per epoch
     val_max_batches: int | None = None  # cap validation cost on big datasets
     ckpt_every_steps: int = 0  # 0: once per epoch; always at the end
@@ -102,6 +103,8 @@ class TrainConfig:
             raise ValueError("train.epochs / train.max_steps: set at least one of them")
         if not 0.0 <= self.val_fraction < 1.0:
             raise ValueError(f"train.val_fraction: must be in [0, 1), got {self.val_fraction}")
+        if self.split_seed is not None and self.split_seed < 0:
+            raise ValueError(f"train.split_seed: must be >= 0 or null, got {self.split_seed}")
         if self.scheduler not in SCHEDULERS:
             raise ValueError(f"train.scheduler: {self.scheduler!r} is not one of {', '.join(SCHEDULERS)}")
         if self.device not in DEVICES:

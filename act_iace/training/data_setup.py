@@ -60,7 +60,7 @@ def build_data(cfg: RunConfig, resume_root: Path | None = None) -> TrainData:
         cfg.model.chunk_size,
         stride=task.stride,
         val_fraction=train.val_fraction,
-        seed=cfg.seed,
+        seed=cfg.seed if train.split_seed is None else train.split_seed,
         state_dim=task.state_dim,
         split=split,
         memory_budget_bytes=budget,

@@ -5,13 +5,15 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import pytest
 import torch
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
-from act_iace.config import register_resolvers
+from act_iace.config import TrainConfig, register_resolvers
 from act_iace.data.aloha import CAMERAS
 from act_iace.data.observation import ObservationSpec
+from act_iace.data.split import split_episodes
 from act_iace.models import MODELS
 from act_iace.policy import Policy
 from act_iace.training import run_config_from_dict
@@ -146,3 +148,18 @@ def test_snapshots_keep_the_policy_and_its_training_time(tiny_dataset: Path, tmp
     assert all(torch.equal(final[k], last[k]) for k in final)
     val = [json.loads(line) for line in (run / "metrics.jsonl").read_text().splitlines()]
     assert any("val/l1_first" in r for r in val)  # the first-frame chunk error is logged with validation
+
+
+def test_split_seed_fixes_the_validation_split_across_training_seeds(tiny_dataset: Path):
+    n, fraction = 3, 0.34  # tiny_dataset's episodes, the smoke profile's val_fraction
+    other = next(s for s in range(1, 50) if split_episodes(n, fraction, s) != split_episodes(n, fraction, 0))
+    by_seed = build_data(_tiny_cfg(tiny_dataset, f"seed={other}")).split
+    assert (by_seed.train, by_seed.val, by_seed.seed) == (*split_episodes(n, fraction, other), other)
+    for seed in (0, other):  # split_seed=0: both training seeds hold out what seed 0 would
+        split = build_data(_tiny_cfg(tiny_dataset, f"seed={seed}", "train.split_seed=0")).split
+        assert (split.train, split.val, split.seed) == (*split_episodes(n, fraction, 0), 0)
+
+
+def test_negative_split_seed_is_one_clear_error():
+    with pytest.raises(ValueError, match=r"train\.split_seed: must be >= 0 or null, got -1"):
+        TrainConfig(split_seed=-1)
