@@ -32,6 +32,8 @@ from act_iace.evaluation.curves import curves_figure, load_curves
 from act_iace.evaluation.curves import to_markdown as curves_markdown
 from act_iace.evaluation.plots import attention_figure, success_bars
 from act_iace.evaluation.runs import find_runs
+from act_iace.evaluation.seed_spread import compare as seed_compare
+from act_iace.evaluation.seed_spread import to_markdown as seed_markdown
 from act_iace.evaluation.table import build_table, to_markdown, to_summary
 
 OUTPUTS = Path(os.environ.get("ACT_IACE_OUTPUTS", "outputs"))
@@ -76,6 +78,22 @@ if claims:
     display(Markdown(to_brief(claims, [mode for mode, _ in by_mode])))
 else:
     print("no synchronous or asynchronous task in both modes' results under", OUTPUTS)
+
+# %% [markdown]
+# ## One model, two training seeds
+#
+# The paired tests above take the episode as the unit, so the spread between training seeds is in none
+# of their intervals. Here each model is paired with itself trained on another seed, on the same
+# evaluation episodes (`act_iace.evaluation.seed_spread`; `python -m act_iace.evaluation.seed_spread <dir>
+# --mode chunk25`): a decided row is a gap that the training seed alone made.
+
+# %%
+for mode, _ in by_mode:
+    spread = seed_compare(find_runs(OUTPUTS, mode=mode), mode)
+    if spread.rows:
+        display(Markdown(seed_markdown(spread)))
+    else:
+        print(f"{mode}: no model has two training seeds on the same evaluation episodes under", OUTPUTS)
 
 # %% [markdown]
 # ## Success per task (last stage), error bars = Wilson 95% interval
