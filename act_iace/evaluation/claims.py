@@ -255,13 +255,24 @@ def to_markdown(claims: list[Claim], alpha: float, orders: Sequence[Ordering] = 
     return "\n".join(lines) + "\n"
 
 
+def _seeds_split(c: Comparison) -> str:
+    """The brief's warning (e.g. "; seeds split: s0 -14, s1 +14") when the training seeds' own differences
+    have opposite signs: the difference and its p then average seeds that disagree, which episodes hide."""
+    if not (any(d > 0 for d in c.seed_diffs) and any(d < 0 for d in c.seed_diffs)):
+        return ""
+    return "; seeds split: " + ", ".join(f"s{s} {100 * d:+.0f}" for s, d in zip(c.seeds, c.seed_diffs))
+
+
 def _brief_cell(cl: Claim) -> str:
     text = f"**{cl.verdict}**" + _qualifiers(cl)
     if cl.expected == 1 and cl.comparisons:
         (c,) = cl.comparisons
         scope = "" if " + " in c.scope or not cl.missing else f" ({c.scope} alone)"
-        return text + f": {_pct(c.diff)} [{_pct(c.ci_low)}, {_pct(c.ci_high)}]{scope} (p = {c.p_value:.2g})"
-    parts = [f"{100 * c.diff:+.0f} vs `{c.rival}` (p = {c.p_value:.2g})" for c in cl.comparisons]
+        interval = f"{_pct(c.diff)} [{_pct(c.ci_low)}, {_pct(c.ci_high)}]{scope}"
+        return text + f": {interval} (p = {c.p_value:.2g}{_seeds_split(c)})"
+    parts = [
+        f"{100 * c.diff:+.0f} vs `{c.rival}` (p = {c.p_value:.2g}{_seeds_split(c)})" for c in cl.comparisons
+    ]
     return text + (": " + ", ".join(parts) if parts else "")
 
 

@@ -201,3 +201,27 @@ def test_brief_format_is_a_row_per_claim_and_a_column_per_mode(tmp_path, make_ru
         in sync
     )
     assert "+100 vs `act` (p = " in sync
+
+
+def test_brief_warns_when_the_training_seeds_disagree(tmp_path, make_run, capsys):
+    root = tmp_path / "cpu"
+    _write(root, make_run, "act", "lift_board", 0, [1] * 6 + [0] * 4)
+    _write(root, make_run, "iace_single", "lift_board", 0, [0] * 10)  # s0: -60
+    _write(root, make_run, "act", "lift_board", 1, [0] * 10)
+    _write(root, make_run, "iace_single", "lift_board", 1, [1] * 8 + [0] * 2)  # s1: +80
+    _write(root, make_run, "act", "handover_can", 0, [0] * 10)
+    _write(root, make_run, "iace_split", "handover_can", 0, [1] * 4 + [0] * 6)
+
+    def row(start):
+        assert main([str(root), "--format", "brief"]) == 0
+        (line,) = [x for x in capsys.readouterr().out.splitlines() if x.startswith(start)]
+        return line
+
+    # pooled over the seeds: b = 8 (s1), c = 6 (s0), none both, 6 neither -> +10 points, p = 0.79
+    p = f"{mcnemar_exact_p(8, 6):.2g}"
+    lo, hi = (f"{100 * x:+.1f}" for x in paired_difference_interval(0, 8, 6, 6))
+    split = f"(p = {p}; seeds split: s0 -60, s1 +80)"
+    pooled = row("| handover_can + lift_board, pooled: `iace_single` ahead of `act` |")
+    assert pooled.endswith(f": +10.0 [{lo}, {hi}] (lift_board alone) {split} |")
+    assert f"+10 vs `act` {split}" in row("| lift_board (sync): `iace_single` ahead of each")
+    assert "seeds split" not in row("| handover_can (async): `iace_split` ahead of each")  # one seed
