@@ -56,7 +56,8 @@ display(Markdown(to_markdown(table)))
 
 # %%
 MODES = ["chunk25", "ensemble"]
-by_mode = [(mode, build_table(find_runs(OUTPUTS, mode=mode), mode=mode)) for mode in MODES]
+runs_of_mode = {mode: find_runs(OUTPUTS, mode=mode) for mode in MODES}  # read once, used below
+by_mode = [(mode, build_table(runs_of_mode[mode], mode=mode)) for mode in MODES]
 by_mode = [(mode, t) for mode, t in by_mode if t.cells]
 if by_mode:
     display(Markdown(to_summary(by_mode)))
@@ -73,7 +74,7 @@ else:
 # with nothing, so their claims wait.
 
 # %%
-claims = [c for mode, _ in by_mode for c in check(find_runs(OUTPUTS, mode=mode), mode)]
+claims = [c for mode, _ in by_mode for c in check(runs_of_mode[mode], mode)]
 if claims:
     display(Markdown(to_brief(claims, [mode for mode, _ in by_mode])))
 else:
@@ -89,7 +90,7 @@ else:
 
 # %%
 for mode, _ in by_mode:
-    spread = seed_compare(find_runs(OUTPUTS, mode=mode), mode)
+    spread = seed_compare(runs_of_mode[mode], mode)
     if spread.rows:
         display(Markdown(seed_markdown(spread)))
     else:

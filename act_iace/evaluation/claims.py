@@ -233,7 +233,7 @@ def to_markdown(claims: list[Claim], alpha: float, orders: Sequence[Ordering] = 
             if c is None:
                 lines.append(f"| {head} | — | | | | | |")
                 continue
-            per_seed = ", ".join(f"s{s} {100 * d:+.0f}" for s, d in zip(c.seeds, c.seed_diffs))
+            per_seed = _per_seed(c)
             lines.append(
                 f"| {head} | {c.model} − {c.rival} ({c.scope}): {c.verdict} | {c.pairs} | "
                 f"{_pct(c.diff)} [{_pct(c.ci_low)}, {_pct(c.ci_high)}] | {per_seed} | {c.p_value:.2g} | "
@@ -255,12 +255,17 @@ def to_markdown(claims: list[Claim], alpha: float, orders: Sequence[Ordering] = 
     return "\n".join(lines) + "\n"
 
 
+def _per_seed(c: Comparison) -> str:
+    """The difference on each training seed alone, in points: "s0 -14, s1 +14"."""
+    return ", ".join(f"s{s} {100 * d:+.0f}" for s, d in zip(c.seeds, c.seed_diffs))
+
+
 def _seeds_split(c: Comparison) -> str:
     """The brief's warning (e.g. "; seeds split: s0 -14, s1 +14") when the training seeds' own differences
     have opposite signs: the difference and its p then average seeds that disagree, which episodes hide."""
     if not (any(d > 0 for d in c.seed_diffs) and any(d < 0 for d in c.seed_diffs)):
         return ""
-    return "; seeds split: " + ", ".join(f"s{s} {100 * d:+.0f}" for s, d in zip(c.seeds, c.seed_diffs))
+    return "; seeds split: " + _per_seed(c)
 
 
 def _brief_cell(cl: Claim) -> str:
