@@ -129,6 +129,7 @@ class Cell:
     results: Path | None = None  # export to <results>/<name> (modes only)
     demos: Demos | None = None  # record these first when some are missing; train on them
     commit: bool = False  # git-commit <results>/<name> once it is complete
+    refresh: tuple[str, ...] = ()  # with commit: markdown files whose generated blocks go into that commit
 
     @property
     def name(self) -> str:
@@ -363,8 +364,39 @@ def export(cell: Cell, replace: bool) -> list[Path]:
     return copied
 
 
+def _uncommitted(repo_root: Path, path: str) -> bool:
+    git = ["git", "-C", str(repo_root), "status", "--porcelain", "--", path]
+    return bool(subprocess.run(git, check=True, capture_output=True, text=True).stdout.strip())
+
+
+def refresh_docs(cell: Cell, repo_root: Path, log: Callable[[str], None] = print) -> list[str]:
+    """Rebuild the generated blocks of `cell.refresh` (act_iace/evaluation/refresh.py) from the results as
+    they are now; returns the files that changed. A file with uncommitted changes of its own is left alone
+    (the cell's commit would take them too), and a file whose blocks cannot be rebuilt is logged, not
+    raised: hours of training are not lost to a broken marker."""
+    from act_iace.evaluation.refresh import refresh_file
+
+    changed = []
+    for name in cell.refresh:
+        if _uncommitted(repo_root, name):
+            log(f"  {name} has uncommitted changes: its generated blocks are left as they are "
+                f"(python -m act_iace.evaluation.refresh {name})")  # fmt: skip
+            continue
+        try:
+            with contextlib.chdir(repo_root):  # the blocks' commands name paths from the repository root
+                stale = refresh_file(Path(name))
+        except UserError as e:
+            log(f"  {name}: generated blocks not rebuilt: {e}")
+            continue
+        if stale:
+            changed.append(name)
+            log(f"  rebuilt {len(stale)} generated block(s) of {name}")
+    return changed
+
+
 def commit_results(cell: Cell, repo_root: Path, log: Callable[[str], None] = print) -> bool:
-    """git-commit the cell's results directory alone (``git commit -- <path>``); False when unchanged."""
+    """git-commit the cell's results directory (``git commit -- <path>``), with the files of `cell.refresh`
+    whose generated blocks it changed; False when the results are unchanged."""
     assert cell.results_dir is not None
     try:
         rel = cell.results_dir.resolve().relative_to(repo_root.resolve())
@@ -378,9 +410,11 @@ def commit_results(cell: Cell, repo_root: Path, log: Callable[[str], None] = pri
     if not status.strip():
         return False
     tags = ", ".join(m.tag for m in cell.modes or [])
-    subprocess.run([*git, "add", "--", str(rel)], check=True)
-    subprocess.run([*git, "commit", "-q", "-m", f"results: {rel} ({tags})", "--", str(rel)], check=True)
-    log(f"  committed {rel}")
+    paths = [str(rel), *refresh_docs(cell, repo_root, log)]
+    message = f"results: {rel} ({tags})" + (f"; rebuilt {', '.join(paths[1:])}" if paths[1:] else "")
+    subprocess.run([*git, "add", "--", *paths], check=True)
+    subprocess.run([*git, "commit", "-q", "-m", message, "--", *paths], check=True)
+    log(f"  committed {' '.join(paths)}")
     return True
 
 

@@ -47,6 +47,10 @@ def cell_from_config(cfg: DictConfig) -> Cell:
         raise UserError(f"eval_modes: {tags} names a mode twice")
     if not isinstance(cfg.commit, bool):
         raise UserError(f"commit: must be true or false, got {cfg.commit!r}")
+    refresh = parse_list(cfg.refresh or [])
+    for name in refresh if cfg.commit else []:
+        if not (REPO_ROOT / name).is_file():
+            raise UserError(f"refresh: {name}: no such file in {REPO_ROOT}")
     repo = lambda p: REPO_ROOT / p  # noqa: E731 (steps run from the repository root)
     data = _path(str(cfg.data)) / str(cfg.task)
     return Cell(
@@ -62,6 +66,7 @@ def cell_from_config(cfg: DictConfig) -> Cell:
         results=None if cfg.results is None else repo(_path(str(cfg.results))),
         demos=Demos(data, _positive(cfg, "demos"), tuple(parse_list(cfg.record_args)), root=REPO_ROOT),
         commit=cfg.commit,
+        refresh=tuple(refresh),
     )
 
 

@@ -205,7 +205,9 @@ def orderings(records: Sequence[RunRecord], mode: str | None) -> list[Ordering]:
 
 def _qualifiers(cl: Claim) -> str:
     """What follows a verdict: the cells it waits for, and the precision confound."""
-    text = f" (for {', '.join(cl.missing)})" if cl.missing else ""
+    text = ""
+    if cl.missing:  # a contradiction stands before every cell is in; say which are still out
+        text = f" ({'' if cl.verdict == WAITS else 'so far; waits '}for {', '.join(cl.missing)})"
     return text + (", confounded by precision" if cl.confounded else "")
 
 

@@ -347,8 +347,10 @@ def read_capacity(path: Path) -> tuple[str, dict[str, tuple[float, float]]]:
 def to_summary(
     tables: Sequence[tuple[str | None, ResultsTable]],
     capacity: tuple[str, dict[str, tuple[float, float]]] | None = None,
+    caption: bool = True,
 ) -> str:
-    """One markdown table: models x (task, mode), each cell a task's overall success (its last column)."""
+    """One markdown table: models x (task, mode), each cell a task's overall success (its last column);
+    `caption=False`: the table's lines alone (a README that writes its own caption)."""
     kind_rank = {k: i for i, k in enumerate(KIND_ORDER)}
     task_rank = {t: i for i, t in enumerate(TASK_ORDER)}
     kinds = {tc.task: tc.kind for _, t in tables for tc in t.tasks}
@@ -380,6 +382,8 @@ def to_summary(
             params, flops = capacity[1].get(m, (None, None))
             row += [MISSING, MISSING] if params is None else [f"{params / 1e6:.2f}", f"{flops / 1e9:.1f}"]
         lines.append("| " + " | ".join(row) + " |")
+    if not caption:
+        return "\n".join(lines) + "\n"
 
     seeds = sorted({s for _, t in tables for s in t.seeds})
     merged: dict[str, list[str]] = defaultdict(list)
@@ -391,7 +395,7 @@ def to_summary(
         for mode, t in tables
     )
     note = replace(tables[0][1], precisions=dict(merged)).precision_note() if tables else ""
-    caption = (
+    text = (
         f"Success (%) at each task's last stage, mean over training seeds ({', '.join(map(str, seeds))}) of "
         f"{_span({e for _, t in tables for e in t.episodes})} evaluation episodes per run, [95% Wilson "
         f"interval of the episodes pooled over seeds]; {modes}; checkpoint "
@@ -400,11 +404,11 @@ def to_summary(
         + f"{MISSING} = not evaluated."
     )
     if capacity:
-        caption += (
+        text += (
             f" Params and training GFLOP per step (forward + backward, CVAE included) of the `{capacity[0]}` "
             "profile, from `python -m act_iace.bench capacity --format json`."
         )
-    return "\n".join(lines) + "\n\n" + caption + "\n"
+    return "\n".join(lines) + "\n\n" + text + "\n"
 
 
 FORMATTERS = {"md": to_markdown, "latex": to_latex, "csv": to_csv}
@@ -431,6 +435,7 @@ def main(argv: list[str] | None = None) -> int:
         help="comma-separated modes side by side, each task's overall success only (markdown)",
     )
     ap.add_argument("--capacity", type=Path, default=None, help="with --summary: `bench capacity` JSON")
+    ap.add_argument("--no-caption", action="store_true", help="with --summary: the table without its caption")
     ap.add_argument(
         "--train-seeds", default=None, help="only runs of these training seeds, e.g. 0 or 0,1 (default: all)"
     )
@@ -440,6 +445,8 @@ def main(argv: list[str] | None = None) -> int:
         raise UserError("--summary: takes its modes itself and prints markdown (no --mode, no --format)")
     if args.capacity is not None and args.summary is None:
         raise UserError("--capacity: only with --summary")
+    if args.no_caption and args.summary is None:
+        raise UserError("--no-caption: only with --summary")
     modes: list[str | None] = [args.mode]
     if args.summary is not None:
         modes = [m.strip() for m in args.summary.split(",") if m.strip()]
@@ -457,7 +464,11 @@ def main(argv: list[str] | None = None) -> int:
             dirs = ", ".join(str(d) for _, d in sources)
             raise UserError(f"{dirs}: no evaluated runs (no {results_name(mode)} below it)")
         tables.append((mode, table))
-    text = to_summary(tables, capacity) if args.summary is not None else FORMATTERS[args.format](tables[0][1])
+    text = (
+        to_summary(tables, capacity, caption=not args.no_caption)
+        if args.summary is not None
+        else FORMATTERS[args.format](tables[0][1])
+    )
     if args.out is None:
         sys.stdout.write(text)
     else:

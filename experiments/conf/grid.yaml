@@ -24,6 +24,8 @@ record_args: ["image_size=[240,320]", "cameras=[cam_high,cam_left_wrist,cam_righ
 train_overrides: []  # extra train.py overrides, e.g. ["model.local_enc_layers=1"] (a variant: own results)
 eval_overrides: []   # extra eval.py overrides, e.g. ["workers=1"]
 commit: false        # git-commit each finished cell's results directory (that path only)
+refresh: [README.md, docs/results.md]  # with commit: rebuild these files' generated blocks (the tables made
+                     # from results/cpu, act_iace/evaluation/refresh.py) into the same commit; [] for none
 dry_run: false
 
 hydra:

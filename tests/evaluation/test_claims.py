@@ -225,3 +225,16 @@ def test_brief_warns_when_the_training_seeds_disagree(tmp_path, make_run, capsys
     assert pooled.endswith(f": +10.0 [{lo}, {hi}] (lift_board alone) {split} |")
     assert f"+10 vs `act` {split}" in row("| lift_board (sync): `iace_single` ahead of each")
     assert "seeds split" not in row("| handover_can (async): `iace_split` ahead of each")  # one seed
+
+
+def test_a_contradiction_before_every_cell_is_in_says_which_are_still_out(tmp_path, make_run, capsys):
+    root = tmp_path / "cpu"
+    _write(root, make_run, "act", "lift_board", 0, [1] * 10)
+    _write(root, make_run, "iace_single", "lift_board", 0, [0] * 10)
+    assert main([str(root), "--format", "brief"]) == 0
+    (sync,) = [
+        line for line in capsys.readouterr().out.splitlines() if line.startswith("| lift_board (sync)")
+    ]
+    assert (
+        "**contradicted** (so far; waits for iace_split/lift_board s0, noiace_single/lift_board s0, " in sync
+    )

@@ -82,6 +82,14 @@ def test_bad_grid_values_are_one_line_errors(tmp_path):
     )
 
 
+def test_a_missing_refresh_file_is_one_line_error_when_committing(tmp_path):
+    r = _grid("commit=true", "refresh=[README.md,docs/nope.md]", "dry_run=true", cwd=tmp_path)
+    assert r.returncode == 2, r.stderr[-2000:]
+    assert r.stderr.strip().splitlines()[-1] == (
+        f"experiments/grid.py: error: refresh: docs/nope.md: no such file in {ROOT}"
+    )
+
+
 def test_launchers_compose(tmp_path):
     for launcher, key in (("joblib", "n_jobs"), ("submitit_slurm", "partition")):
         r = _grid(f"hydra/launcher={launcher}", "--cfg", "hydra", "-p", "hydra.launcher", cwd=tmp_path)

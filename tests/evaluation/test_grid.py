@@ -251,22 +251,33 @@ def fake_steps(calls):
     return run
 
 
-def test_run_cell_trains_evaluates_each_mode_exports_and_commits_that_path_only(tmp_path, monkeypatch):
-    repo = tmp_path
-    git = ["git", "-C", str(repo)]
+@pytest.fixture
+def git_repo(tmp_path, monkeypatch):
+    """tmp_path as a git repository with one empty commit, and git's identity in the environment."""
+    git = ["git", "-C", str(tmp_path)]
     subprocess.run([*git, "init", "-q"], check=True)
-    subprocess.run([*git, "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-q", "--allow-empty", "-m",
-                    "root"], check=True)  # fmt: skip
-    monkeypatch.setenv("GIT_AUTHOR_NAME", "t")
-    monkeypatch.setenv("GIT_AUTHOR_EMAIL", "t@t")
-    monkeypatch.setenv("GIT_COMMITTER_NAME", "t")
-    monkeypatch.setenv("GIT_COMMITTER_EMAIL", "t@t")
-    (repo / "unrelated.txt").write_text("not ours to commit")
-    subprocess.run([*git, "add", "unrelated.txt"], check=True)  # staged, and must stay out of our commit
-    calls = []
+    for var in ("GIT_AUTHOR", "GIT_COMMITTER"):
+        monkeypatch.setenv(f"{var}_NAME", "t")
+        monkeypatch.setenv(f"{var}_EMAIL", "t@t")
+    subprocess.run([*git, "commit", "-q", "--allow-empty", "-m", "root"], check=True)
+    return git
+
+
+def fake_run_cell_steps(monkeypatch) -> list[str]:
+    calls: list[str] = []
     fake = fake_steps(calls)
     monkeypatch.setattr(cells.subprocess, "run", fake)  # git
     monkeypatch.setattr(cells, "run_step", lambda cmd, cwd: fake(cmd, cwd=cwd, check=True))  # the steps
+    return calls
+
+
+def test_run_cell_trains_evaluates_each_mode_exports_and_commits_that_path_only(
+    tmp_path, monkeypatch, git_repo
+):
+    repo, git = tmp_path, git_repo
+    (repo / "unrelated.txt").write_text("not ours to commit")
+    subprocess.run([*git, "add", "unrelated.txt"], check=True)  # staged, and must stay out of our commit
+    calls = fake_run_cell_steps(monkeypatch)
     cell = grid_cell(tmp_path, commit=True)
     logged = []
     assert run_cell(cell, repo, log=logged.append) == "train"
@@ -289,6 +300,40 @@ def test_run_cell_trains_evaluates_each_mode_exports_and_commits_that_path_only(
     # a rerun skips the cell and commits nothing new
     calls.clear()
     assert run_cell(cell, repo, log=logged.append) == "skip" and calls == ["git"]
+
+
+def test_the_cells_commit_carries_the_docs_tables_it_changed(tmp_path, monkeypatch, git_repo):
+    repo, git = tmp_path, git_repo
+    command = "python -m act_iace.evaluation.table results --summary chunk25,ensemble --no-caption"
+    block = f"<!-- generated: {command} -->"
+    (repo / "README.md").write_text(f"# r\n{block}\n| stale |\n<!-- end generated -->\nprose\n")
+    (repo / "notes.md").write_text(f"{block}\n<!-- end generated -->\n")
+    subprocess.run([*git, "add", "README.md", "notes.md"], check=True)
+    subprocess.run([*git, "commit", "-q", "-m", "docs"], check=True)
+    (repo / "notes.md").write_text(f"my edit\n{block}\n<!-- end generated -->\n")  # uncommitted: not ours
+    fake_run_cell_steps(monkeypatch)
+    cell = grid_cell(tmp_path, commit=True, refresh=("README.md", "notes.md"))
+    logged = []
+    elsewhere = tmp_path.parent / f"{tmp_path.name}-cwd"  # the blocks' paths are the repository root's
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    assert run_cell(cell, repo, log=logged.append) == "train"
+    show = [*git, "show", "--name-only", "--format=%s", "HEAD"]
+    show = subprocess.run(show, check=True, capture_output=True, text=True).stdout.splitlines()
+    assert show[0] == "results: results/act_lift_board_s0 (chunk25, ensemble); rebuilt README.md"
+    assert "README.md" in show and "notes.md" not in show
+    readme = (repo / "README.md").read_text()
+    assert (
+        "| stale |" not in readme
+        and "| `act` | " in readme
+        and readme.endswith("<!-- end generated -->\nprose\n")
+    )
+    assert (repo / "notes.md").read_text().startswith("my edit\n")  # left as the user had it
+    assert any("notes.md has uncommitted changes" in line for line in logged)
+    status = subprocess.run(
+        [*git, "status", "--porcelain"], check=True, capture_output=True, text=True
+    ).stdout
+    assert status.split() == ["M", "notes.md", "??", "outputs/"]
 
 
 def test_eval_mode_parsing():
