@@ -2,14 +2,16 @@
 
     python -m act_iace.evaluation.costs results/cpu [--format md|json]
 
-Per run: `precision` and the machine from run.json (`cpu`, its model name and bf16 units, for runs
-trained since it is recorded; else `host`); the median seconds per training step from `metrics.jsonl`
-(the trainer logs a row every `log_every_steps` with a wall-clock `time`: a median over those intervals
-is robust to validation, checkpoints and short bursts of load); the training wall time, run.json's
-`train_wall_s` when the run recorded it, else an estimate from metrics.jsonl (marked `~`: the sum of the
-logged intervals, each capped at 3x the median, so the downtime between a kill and its resume is left
-out); and per evaluation mode the minutes its episodes took (`episodes / episodes_per_min` of each
-`eval/eval_results_<mode>.json`). The last row sums them: the wall time the runs took on their machines.
+Per run: the code it trained from (run.json's `code` commit, then `code_at_resume`'s when it was resumed
+from another; "+dirty" when the tree had uncommitted changes); `precision` and the machine from run.json
+(`cpu`, its model name and bf16 units, for runs trained since it is recorded; else `host`); the median
+seconds per training step from `metrics.jsonl` (the trainer logs a row every `log_every_steps` with a
+wall-clock `time`: a median over those intervals is robust to validation, checkpoints and short bursts of
+load); the training wall time, run.json's `train_wall_s` when the run recorded it, else an estimate from
+metrics.jsonl (marked `~`: the sum of the logged intervals, each capped at 3x the median, so the downtime
+between a kill and its resume is left out); and per evaluation mode the minutes its episodes took
+(`episodes / episodes_per_min` of each `eval/eval_results_<mode>.json`). The last row sums them: the wall
+time the runs took on their machines.
 """
 
 from __future__ import annotations
@@ -41,6 +43,22 @@ class RunCost:
     train_min: float | None
     train_estimated: bool  # True: from metrics.jsonl, not run.json's train_wall_s
     eval_min: dict[str, float] = field(default_factory=dict)  # mode tag -> minutes
+    code: str | None = None  # "<commit>[+dirty][ / <resume commit>[+dirty]]", short commits
+
+
+def code_label(run: dict) -> str | None:
+    """run.json's code at the start, and at the (last) resume when that differs: `74cc236 / 3dcf54d`."""
+
+    def one(key: str) -> str | None:
+        code = run.get(key)
+        if not isinstance(code, dict) or not isinstance(code.get("commit"), str):
+            return None
+        return code["commit"][:7] + ("+dirty" if code.get("dirty") else "")
+
+    start, resume = one("code"), one("code_at_resume")
+    if start is None:
+        return resume
+    return start if resume in (None, start) else f"{start} / {resume}"
 
 
 def step_intervals(path: Path) -> list[tuple[int, float]]:
@@ -90,6 +108,7 @@ def run_cost(rec: RunRecord) -> RunCost:
         train_min=None if train_s is None else train_s / 60,
         train_estimated=not recorded and train_s is not None,
         eval_min=eval_minutes(rec.path),
+        code=code_label(run),
     )
 
 
@@ -105,10 +124,17 @@ def _order(rec: RunRecord) -> tuple:
 
 def to_markdown(costs: Sequence[RunCost]) -> str:
     modes = sorted({m for c in costs for m in c.eval_min})
-    head = ["run", "precision", "machine", "steps", "s/step (median)", "training (min)"] + [
-        f"eval {m} (min)" for m in modes
+    head = [
+        "run",
+        "code (start / resume)",
+        "precision",
+        "machine",
+        "steps",
+        "s/step (median)",
+        "training (min)",
     ]
-    lines = ["| " + " | ".join(head) + " |", "|---|---|---|" + "---:|" * (len(head) - 3)]
+    head += [f"eval {m} (min)" for m in modes]
+    lines = ["| " + " | ".join(head) + " |", "|---|---|---|---|" + "---:|" * (len(head) - 4)]
 
     def num(v: float | None, fmt: str = "{:.1f}") -> str:
         return "—" if v is None else fmt.format(v)
@@ -116,13 +142,14 @@ def to_markdown(costs: Sequence[RunCost]) -> str:
     for c in costs:
         train = num(c.train_min)
         machine = c.cpu or c.host or "—"
-        row = [c.name, c.precision or "—", machine, num(c.steps, "{}"), num(c.s_per_step, "{:.3f}")]
+        row = [c.name, f"`{c.code}`" if c.code else "—", c.precision or "—", machine, num(c.steps, "{}")]
+        row += [num(c.s_per_step, "{:.3f}")]
         row += [("~" if c.train_estimated else "") + train] + [num(c.eval_min.get(m)) for m in modes]
         lines.append("| " + " | ".join(row) + " |")
     total_train = sum(c.train_min or 0.0 for c in costs)
     totals = [sum(c.eval_min.get(m, 0.0) for c in costs) for m in modes]
     lines.append(
-        "| **total** | | | | | "
+        "| **total** | | | | | | "
         + " | ".join(f"{v:.1f}" for v in [total_train, *totals])
         + f" |\n\n{len(costs)} runs: {(total_train + sum(totals)) / 60:.1f} h of training and evaluation"
         + " (recording demos not included; `~`: estimated from metrics.jsonl)."

@@ -2,6 +2,7 @@
 
     python -m act_iace.evaluation.seed_spread results/cpu [--mode chunk25] [--train-seeds 0,1]
         [--alpha 0.05] [--format md|json]
+    python -m act_iace.evaluation.seed_spread results/cpu --mode chunk25,ensemble --format brief
 
 `paired` and `claims` compare two models with episodes as the unit, so the variance that comes from the
 training seed is in neither their intervals nor their p-values. This measures it. For every (task, model)
@@ -14,7 +15,8 @@ and the runs' training precision ("bf16 vs fp32": seed s trained in bf16, seed t
 A decided row (p < alpha) says that retraining the same model with another seed moved it by more than
 episode noise allows: a difference of that size between two models on one training seed is then no
 evidence that the models differ. The summary gives, per task and execution, the largest between-seed gap
-and how many of the seed pairs are decided, to set beside the model-vs-model differences.
+and how many of the seed pairs are decided, to set beside the model-vs-model differences. `--format brief`
+takes several modes and gives a row per (task, model, seed pair), a column per mode.
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ from itertools import combinations
 from act_iace.evaluation.paired import index_results, outcomes
 from act_iace.evaluation.runs import EvalResult, RunRecord, load_sources, parse_sources, parse_train_seeds
 from act_iace.evaluation.stats import mcnemar_exact_p, paired_difference_interval
-from act_iace.evaluation.table import MODEL_ORDER, TASK_ORDER, execution_label, ordered
+from act_iace.evaluation.table import MODEL_ORDER, TASK_ORDER, execution_label, mode_title, ordered
 from act_iace.user_errors import UserError, run_main
 
 
@@ -158,6 +160,28 @@ def to_json(report: SpreadReport) -> str:
     return json.dumps(doc, indent=1) + "\n"
 
 
+def _brief_cell(r: SpreadRow) -> str:
+    return (
+        f"{100 * r.rate_a:.0f} - {100 * r.rate_b:.0f} = {100 * r.diff:+.0f} [{100 * r.ci_low:+.1f}, "
+        f"{100 * r.ci_high:+.1f}], p = {r.p_value:.2g}"
+    )
+
+
+def to_brief(reports: Sequence[SpreadReport]) -> str:
+    """A row per (task, model, seed pair), a column per report's mode: `s_a - s_b = diff [95%], p`."""
+    keys = list(dict.fromkeys((r.task, r.model, r.seed_a, r.seed_b) for rep in reports for r in rep.rows))
+    cells = {(rep.mode, (r.task, r.model, r.seed_a, r.seed_b)): r for rep in reports for r in rep.rows}
+    head = ["task", "model", "seeds", *(f"{mode_title(rep.mode)}: a - b [95%], p" for rep in reports)]
+    lines = ["| " + " | ".join(head) + " | precision a vs b |", "|---" * (len(head) + 1) + "|"]
+    for key in keys:
+        task, model, sa, sb = key
+        got = [cells.get((rep.mode, key)) for rep in reports]
+        precision = next(r.precision for r in got if r is not None)
+        row = [task, f"`{model}`", f"{sa} - {sb}", *("—" if r is None else _brief_cell(r) for r in got)]
+        lines.append("| " + " | ".join(row) + f" | {precision} |")
+    return "\n".join(lines) + "\n"
+
+
 FORMATTERS = {"md": to_markdown, "json": to_json}
 
 
@@ -167,21 +191,30 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument("results", nargs="+", help="directories of run directories; LABEL=DIR names a variant "
                     "(its models become <model>[LABEL])")  # fmt: skip
-    ap.add_argument("--mode", default=None, help="read eval/eval_results_<MODE>.json (chunk25, ensemble)")
+    ap.add_argument("--mode", default=None, help="read eval/eval_results_<MODE>.json (chunk25, ensemble); "
+                    "--format brief: several, comma-separated")  # fmt: skip
     ap.add_argument("--alpha", type=float, default=0.05)
-    ap.add_argument("--format", choices=sorted(FORMATTERS), default="md")
+    ap.add_argument("--format", choices=sorted([*FORMATTERS, "brief"]), default="md")
     ap.add_argument(
         "--train-seeds", default=None, help="only runs of these training seeds, e.g. 0,1 (default: all)"
     )
     args = ap.parse_args(argv)
     if not 0 < args.alpha < 1:
         raise UserError(f"--alpha {args.alpha}: give a level in (0, 1), e.g. 0.05")
-    sources = parse_sources(args.results, args.mode)
-    records = load_sources(sources, args.mode, parse_train_seeds(args.train_seeds))
-    report = compare(records, mode=args.mode, alpha=args.alpha)
-    sys.stderr.write("".join(f"warning: {p}\n" for p in report.problems))
-    if report.rows:
-        sys.stdout.write(FORMATTERS[args.format](report))
+    modes: list[str | None] = [args.mode]
+    if args.mode is not None and "," in args.mode:
+        modes = [m.strip() for m in args.mode.split(",") if m.strip()]
+        if args.format != "brief" or len(set(modes)) != len(modes):
+            raise UserError(f"--mode {args.mode!r}: several modes only with --format brief, each once")
+    train_seeds = parse_train_seeds(args.train_seeds)
+    reports = []
+    for mode in modes:
+        records = load_sources(parse_sources(args.results, mode), mode, train_seeds)
+        reports.append(compare(records, mode=mode, alpha=args.alpha))
+        sys.stderr.write("".join(f"warning: {p}\n" for p in reports[-1].problems))
+    if any(rep.rows for rep in reports):
+        text = to_brief(reports) if args.format == "brief" else FORMATTERS[args.format](reports[0])
+        sys.stdout.write(text)
         return 0
     raise UserError(
         "no model has two evaluated training seeds with per-episode outcomes on the same "

@@ -53,7 +53,7 @@ def test_recorded_training_time_wins_over_the_estimate(run):
 def test_markdown_has_a_row_per_run_and_the_total(run, tmp_path, capsys):
     assert main([str(tmp_path)]) == 0
     out = capsys.readouterr().out
-    assert "| act/lift_board s0 | fp32 | vm | 140 | 0.500 | ~1.6 | 2.0 | 5.0 |" in out
+    assert "| act/lift_board s0 | — | fp32 | vm | 140 | 0.500 | ~1.6 | 2.0 | 5.0 |" in out
     assert "1 runs: 0.1 h of training and evaluation" in out
     assert main([str(tmp_path), "--format", "json"]) == 0
     assert json.loads(capsys.readouterr().out)[0]["s_per_step"] == pytest.approx(0.5)
@@ -70,3 +70,24 @@ def test_a_malformed_metrics_line_names_the_file(run):
         f.write("{oops\n")
     with pytest.raises(UserError, match=r"metrics\.jsonl: line 10: not JSON"):
         run_cost(find_runs(run.parent)[0])
+
+
+@pytest.mark.parametrize(
+    "code, resume, label",
+    [
+        ({"commit": "74cc236" + "0" * 33, "dirty": False}, None, "74cc236"),
+        ({"commit": "2b8c3b1" + "0" * 33, "dirty": True}, None, "2b8c3b1+dirty"),
+        ({"commit": "74cc236" + "0" * 33, "dirty": False}, {"commit": "3dcf54d" + "0" * 33, "dirty": False},
+         "74cc236 / 3dcf54d"),
+        ({"commit": "74cc236" + "0" * 33, "dirty": False}, {"commit": "74cc236" + "0" * 33, "dirty": False},
+         "74cc236"),
+    ],
+)  # fmt: skip
+def test_the_code_a_run_trained_from_is_its_start_and_resume_commits(
+    run, tmp_path, capsys, code, resume, label
+):
+    info = json.loads((run / "run.json").read_text())
+    (run / "run.json").write_text(json.dumps({**info, "code": code, "code_at_resume": resume}))
+    assert run_cost(load_run(run)).code == label
+    assert main([str(tmp_path)]) == 0
+    assert f"| act/lift_board s0 | `{label}` | fp32 |" in capsys.readouterr().out

@@ -89,6 +89,32 @@ def test_cli_markdown_json_and_bad_options(tmp_path, make_run, capsys):
         assert e.value.code == 2 and needle in capsys.readouterr().err
 
 
+def test_brief_puts_the_modes_side_by_side(tmp_path, make_run, capsys):
+    for seed, chunked, ensembled in (
+        (0, [1] * 10 + [0] * 2, [1] * 6 + [0] * 6),
+        (1, [0] * 12, [1] * 6 + [0] * 6),
+    ):
+        run = write(tmp_path, "act", seed, chunked, make_run)
+        doc = json.loads((run / "eval" / "eval_results.json").read_text())
+        (run / "eval" / "eval_results_chunk25.json").write_text(json.dumps(doc))
+        doc.update(per_episode_success=ensembled, execution={"mode": "ensemble", "k": 0.01}, successes=6)
+        doc["stage_successes"]["lift"] = 6
+        (run / "eval" / "eval_results_ensemble.json").write_text(json.dumps(doc))
+    assert main([str(tmp_path), "--mode", "chunk25,ensemble", "--format", "brief"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    head = "| task | model | seeds | chunked (25): a - b [95%], p | ensembled: a - b [95%], p |"
+    assert lines[0] == head + " precision a vs b |"
+    chunked = ", ".join(f"{100 * x:+.1f}" for x in paired_difference_interval(0, 10, 0, 2))
+    ensembled = ", ".join(f"{100 * x:+.1f}" for x in paired_difference_interval(6, 0, 0, 6))
+    assert lines[2] == (
+        f"| lift_board | `act` | 0 - 1 | 83 - 0 = +83 [{chunked}], p = 0.002 | 50 - 50 = +0 [{ensembled}], "
+        "p = 1 | fp32 |"
+    )
+    with pytest.raises(SystemExit) as e:
+        main_cli([str(tmp_path), "--mode", "chunk25,ensemble"])  # several modes: brief only
+    assert e.value.code == 2 and "several modes only with --format brief" in capsys.readouterr().err
+
+
 def main_cli(argv):
     """The module's command line as `python -m` runs it: user errors become one line and exit 2."""
     from act_iace.user_errors import run_main
