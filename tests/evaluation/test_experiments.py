@@ -75,6 +75,14 @@ def test_capacity_matched_variant_is_one_task_with_three_seeds(tmp_path):
     assert plans == [(m, "lift_board", s) for s in (0, 1, 2) for m in ("iace_single", "iace_split")]
 
 
+def test_split_variant_trains_seed_1_on_seed_0s_split_in_its_own_directories(tmp_path):
+    r = _grid("-m", "--config-name", "grid_split", "dry_run=true", f"data={tmp_path / 'data'}", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert PLAN.findall(r.stdout) == [("act", "handover_can", "1", "train")]
+    assert "seed=1 train=cpu train.split_seed=0 " in r.stdout
+    assert f"export to {tmp_path / 'results' / 'cpu-split0' / 'act_handover_can_s1'})" in r.stdout
+
+
 def test_bad_grid_values_are_one_line_errors(tmp_path):
     r = _grid("eval_modes=[chunk:25,chunky]", "dry_run=true", cwd=tmp_path)
     assert r.returncode == 2 and r.stderr.strip().splitlines()[-1].startswith(
