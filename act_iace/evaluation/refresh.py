@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import difflib
 import importlib
 import io
 import re
@@ -52,6 +53,19 @@ class Block:
     @property
     def where(self) -> str:
         return f"{self.path}:{self.line}"
+
+
+@dataclass(frozen=True)
+class Stale:
+    block: Block
+    old: list[str]  # the lines the file holds between the markers
+    new: list[str]  # what the command prints now
+
+    def diff(self, limit: int = 40) -> list[str]:
+        """A unified diff of the block, at most `limit` lines (the rest counted)."""
+        lines = list(difflib.unified_diff(self.old, self.new, "committed", "rebuilt", n=0, lineterm=""))
+        more = len(lines) - limit
+        return lines[:limit] + ([f"... {more} more diff lines"] if more > 0 else [])
 
 
 def find_blocks(path: Path, lines: Sequence[str]) -> list[Block]:
@@ -116,19 +130,19 @@ def render(block: Block) -> list[str]:
     return ["", *out.getvalue().rstrip("\n").splitlines(), ""]
 
 
-def refresh_file(path: Path, check: bool = False) -> list[Block]:
+def refresh_file(path: Path, check: bool = False) -> list[Stale]:
     """Rebuild every generated block of `path`; returns the blocks whose text changed (stale ones). With
     `check`, the file is left as it is."""
     if not path.is_file():
         raise UserError(f"{path}: no such file")
     text = path.read_text()
     lines = text.splitlines()
-    stale: list[Block] = []
+    stale: list[Stale] = []
     new = list(lines)
     for block in reversed(find_blocks(path, lines)):  # bottom up: indices above stay valid
-        body = render(block)
-        if lines[block.start + 1 : block.stop] != body:
-            stale.append(block)
+        body, old = render(block), lines[block.start + 1 : block.stop]
+        if old != body:
+            stale.append(Stale(block, old, body))
             new[block.start + 1 : block.stop] = body
     stale.reverse()
     if stale and not check:
@@ -149,8 +163,10 @@ def main(argv: list[str] | None = None) -> int:
         total = len(find_blocks(path, path.read_text().splitlines())) if path.is_file() else 0
         stale = refresh_file(path, check=args.check)
         stale_any = stale_any or bool(stale)
-        for b in stale:
-            print(f"{b.where}: {'stale' if args.check else 'rebuilt'}: {b.command}")
+        for st in stale:
+            print(f"{st.block.where}: {'stale' if args.check else 'rebuilt'}: {st.block.command}")
+            if args.check:
+                print("\n".join(st.diff()))
         if not args.check:
             print(f"{path}: {len(stale)} of {total} generated blocks rebuilt")
     if args.check and stale_any:

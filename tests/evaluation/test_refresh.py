@@ -40,7 +40,9 @@ def test_a_stale_block_is_rebuilt_and_the_prose_around_it_kept(tmp_path, make_ru
         f"# Results\n\nprose above\n<!-- generated: {command} -->\n| old |\n{refresh.END}\nprose below\n",
     )
     assert refresh.main([str(doc), "--check"]) == 1
-    assert "doc.md:4: stale: " + command in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "doc.md:4: stale: " + command in out
+    assert "\n-| old |\n" in out and "\n+| `act` | 50.0 [" in out  # what would change, as a diff
     assert "| old |" in doc.read_text()  # --check changes nothing
 
     assert refresh.main([str(doc)]) == 0
