@@ -190,16 +190,23 @@ def same_training(a: Path, b: Path | None) -> bool:
     return (ra.get("started"), ra.get("host")) == (rb.get("started"), rb.get("host"))
 
 
+# Overrides that pick how a run computes, not what it trains: `train.amp` only says whether bf16 units are
+# used where the CPU has them, so on a CPU without them both values train the same run, and every run.json
+# records the precision that ran ("precision"), which the tables and claims show per run. Such a key is
+# not a variant: a cell trained with either value stays the cell.
+NOT_A_VARIANT = frozenset({"train.amp"})
+
+
 def override_conflicts(config: dict[str, Any], overrides: Sequence[str]) -> list[str]:
     """The `key=value` overrides whose key the resolved `config` holds with another value (group choices
-    such as ``train=cpu`` and ``+``/``~`` overrides are not checked)."""
+    such as ``train=cpu``, ``+``/``~`` overrides and the keys of NOT_A_VARIANT are not checked)."""
     from hydra.core.override_parser.overrides_parser import OverridesParser
 
     parser = OverridesParser.create()
     conflicts = []
     for text in overrides:
         ov = parser.parse_override(text)
-        if ov.is_add() or ov.is_delete() or ov.is_sweep_override():
+        if ov.is_add() or ov.is_delete() or ov.is_sweep_override() or ov.key_or_group in NOT_A_VARIANT:
             continue
         node: Any = config
         for part in ov.key_or_group.split("."):

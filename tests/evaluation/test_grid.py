@@ -203,6 +203,16 @@ def test_a_variant_never_reuses_the_default_cells_results(tmp_path):
     ]
 
 
+def test_the_precision_switch_is_not_a_variant():
+    # train.amp=false trains what train.amp=true trains on a CPU without bf16 units; run.json records
+    # the precision that ran, so a row of cells can be kept in one precision without a variant directory
+    config = {"train": {"amp": True, "lr": 1e-4}}
+    assert override_conflicts(config, ["train.amp=false"]) == []
+    assert override_conflicts(config, ["train.amp=false", "train.lr=1e-3"]) == [
+        "train.lr=0.0001 (asked: train.lr=1e-3)"
+    ]
+
+
 def test_export_copies_the_small_outputs_and_never_a_checkpoint(tmp_path):
     cell = grid_cell(tmp_path)
     run = cell.run_dir
