@@ -13,7 +13,7 @@ defaults:
 
 outputs: outputs/grid-split0
 results: results/cpu-split0
-train_overrides: ["train.split_seed=0"]
+train_overrides: ["train.split_seed=0", "train.amp=false"]
 
 hydra:
   sweeper:

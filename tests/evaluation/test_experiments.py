@@ -79,7 +79,7 @@ def test_split_variant_trains_seed_1_on_seed_0s_split_in_its_own_directories(tmp
     r = _grid("-m", "--config-name", "grid_split", "dry_run=true", f"data={tmp_path / 'data'}", cwd=tmp_path)
     assert r.returncode == 0, r.stderr[-2000:]
     assert PLAN.findall(r.stdout) == [("act", "handover_can", "1", "train")]
-    assert "seed=1 train=cpu train.split_seed=0 " in r.stdout
+    assert "seed=1 train=cpu train.split_seed=0 train.amp=false " in r.stdout
     assert f"export to {tmp_path / 'results' / 'cpu-split0' / 'act_handover_can_s1'})" in r.stdout
 
 
