@@ -2,14 +2,26 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import threading
+from collections.abc import Callable, Iterator
 
 import pytest
 
 from act_iace.training.stop import StopOnSignal, StopRequested
 from act_iace.user_errors import Stopped, run_main
+
+
+@contextlib.contextmanager
+def sigint_handler(handler: Callable[..., object]) -> Iterator[None]:
+    """SIGINT goes to `handler` inside the block; whatever was there before is put back after it."""
+    outer = signal.signal(signal.SIGINT, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, outer if outer is not None else signal.SIG_DFL)
 
 
 def test_the_first_signal_is_recorded_and_the_process_lives_on(capsys):
@@ -27,29 +39,23 @@ def test_a_second_signal_acts_as_it_would_without_the_handler(capsys):
     # shell (`nohup make test &`) begins with SIGINT ignored, and Python then keeps SIG_IGN, so there
     # "as it would without the handler" is to ignore the second signal too (the next test: any handler
     # that was there before gets the second signal).
-    outer = signal.signal(signal.SIGINT, signal.default_int_handler)
-    try:
+    with sigint_handler(signal.default_int_handler):
         with pytest.raises(KeyboardInterrupt), StopOnSignal() as stop:
             signal.raise_signal(signal.SIGINT)
             assert stop.signum == signal.SIGINT
             signal.raise_signal(signal.SIGINT)  # Python's own SIGINT handler: KeyboardInterrupt
         assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
-    finally:
-        signal.signal(signal.SIGINT, outer if outer is not None else signal.SIG_DFL)
     assert "SIGINT again: stopping at once" in capsys.readouterr().err
 
 
 def test_a_second_signal_goes_to_the_handler_that_was_there_before():
     fired: list[int] = []
-    outer = signal.signal(signal.SIGINT, lambda signum, frame: fired.append(signum))
-    try:
+    with sigint_handler(lambda signum, frame: fired.append(signum)):
         with StopOnSignal() as stop:
             signal.raise_signal(signal.SIGINT)
             signal.raise_signal(signal.SIGINT)
             assert stop.signum == signal.SIGINT
         assert fired == [signal.SIGINT]
-    finally:
-        signal.signal(signal.SIGINT, outer if outer is not None else signal.SIG_DFL)
 
 
 def test_outside_the_main_thread_it_installs_nothing():
