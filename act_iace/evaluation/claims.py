@@ -23,7 +23,8 @@ between training seeds is not in them; the per-seed differences are shown). Pool
   intersection-union test: level alpha as it stands), is *contradicted* when one of them is behind with
   p < alpha / k (Bonferroni over the k, so that one chance loss among four does not refute it), and is
   *undecided* otherwise; a claim whose cells are not all there *waits* for them (and still shows what the
-  cells so far say), unless what is there already contradicts it.
+  cells so far say), unless what is there already contradicts it. A cell is wanted when another model has
+  that training seed on the task, or, for a pooled claim, on any of its tasks.
 """
 
 from __future__ import annotations
@@ -135,11 +136,14 @@ def check(records: Sequence[RunRecord], mode: str | None = None, alpha: float = 
         return next((r for r in reports[rival] if r.model == model and r.task == task), None)
 
     def missing_of(models: Sequence[str], among: Sequence[str]) -> list[str]:
-        """ "model/task s0,1" for each cell that lacks a training seed another model of the task has."""
+        """ "model/task s0,1" for each cell that lacks a training seed another model has on a task of
+        `among`: a pooled claim waits until each of its tasks has the seeds any of them has, so that a seed
+        one task already has cannot tilt the pool towards that task."""
+        wanted = set.union(*(seeds_of[t] for t in among))
         out = []
         for t in among:
             for m in models:
-                lacking = [str(x) for x in sorted(seeds_of[t]) if (m, t, x) not in present]
+                lacking = [str(x) for x in sorted(wanted) if (m, t, x) not in present]
                 if lacking:
                     out.append(f"{m}/{t} s{','.join(lacking)}")
         return out

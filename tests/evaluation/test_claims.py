@@ -156,6 +156,23 @@ def test_a_claim_waits_for_the_seeds_other_models_have(tmp_path, make_run):
     assert {c.rival: c.seeds for c in claim.comparisons}["act"] == [0, 1]
 
 
+def test_a_pooled_claim_waits_for_a_seed_one_of_its_tasks_already_has(tmp_path, make_run):
+    root = tmp_path / "cpu"
+    for seed in (0, 1):  # lift_board has seeds 0-1 of both models, handover_can only seed 0
+        _write(root, make_run, "act", "lift_board", seed, [0] * 10)
+        _write(root, make_run, "iace_single", "lift_board", seed, [1] * 10)
+    _write(root, make_run, "act", "handover_can", 0, [0] * 10)
+    _write(root, make_run, "iace_single", "handover_can", 0, [1] * 10)
+    claims = check(find_runs(root))
+    pooled = _claim(claims, "handover_can + lift_board, pooled: `iace_single` ahead of `act`")
+    assert pooled.verdict == "waits"
+    assert pooled.missing == ["act/handover_can s1", "iace_single/handover_can s1"]
+    (c,) = pooled.comparisons  # what the cells so far say is still shown: 30 pairs, all for iace_single
+    assert (c.pairs, c.b, c.c) == (30, 30, 0)
+    # a task's own claim wants only the seeds of that task
+    assert "handover_can s1" not in " ".join(_claim(claims, "handover_can (async)").missing)
+
+
 def test_train_seeds_decide_on_the_seeds_every_cell_has(tmp_path, make_run, capsys):
     root = tmp_path / "cpu"
     for m in MODELS:  # seed 0 complete, iace_single clearly first
