@@ -11,7 +11,7 @@ Uses only the repository's entry points (record.py, train.py, eval.py, the table
 so it exercises exactly what a user runs. Defaults fit in about 15 minutes on a 2-core CPU; every step
 is skipped when its output is already complete (a rerun only prints the tables).
 
-    python experiments/demo.py [--task transfer_cube] [--demos 10] [--model act] [--train-steps 1500]
+    python experiments/demo.py [--task transfer_cube] [--demos 10] [--model act] [--train-steps 600]
         [--shipped policies/act_transfer_cube] [--shipped-episodes 20]
 """
 
@@ -51,7 +51,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--task", default="transfer_cube")
     ap.add_argument("--demos", type=int, default=10, help="scripted demonstrations to record")
     ap.add_argument("--model", default="act", help="one model, or a comma list (act,iace_split)")
-    ap.add_argument("--train-steps", type=int, default=1500)
+    ap.add_argument("--train-steps", type=int, default=600, help="small-policy steps (docs/results.md)")
     ap.add_argument("--image-size", default="48,64", help="H,W of recorded and policy images")
     ap.add_argument("--eval-episodes", type=int, default=10)
     ap.add_argument("--workers", type=int, default=2)
