@@ -53,7 +53,7 @@ bench: venv  ## every benchmark; each prints one JSON object
 	$(PY) -m act_iace.bench sim
 	$(PY) -m act_iace.bench eval
 
-demo: venv  ## record 10 transfer_cube demos, train a small act policy, evaluate it and the shipped one, print the tables (6-10 min on 2 cores; 12.3 min measured on a 2-core fp32 EPYC)
+demo: venv  ## record 10 transfer_cube demos, train a small act policy, evaluate it and the shipped one, print the tables (10.4 min measured on the slowest 2-core CPU we had, a Zen 1 EPYC)
 	$(PY) experiments/demo.py
 
 gpu-check: venv  ## on one CUDA device, <= 8 min: cuda tests, paper-config benchmark, record + train + eval; one JSON

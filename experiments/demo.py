@@ -8,8 +8,9 @@ successful episode. The small policy shows the path working in minutes; the ship
 recipe reaches (half an hour of training on 2 cores, docs/results.md) without waiting for it.
 
 Uses only the repository's entry points (record.py, train.py, eval.py, the table CLI) as subprocesses,
-so it exercises exactly what a user runs. Defaults fit in about 15 minutes on a 2-core CPU; every step
-is skipped when its output is already complete (a rerun only prints the tables).
+so it exercises exactly what a user runs. Defaults took 10.4 min on the slowest 2-core CPU we had
+(docs/results.md); every step is skipped when its output is already complete (a rerun only prints the
+tables).
 
     python experiments/demo.py [--task transfer_cube] [--demos 10] [--model act] [--train-steps 600]
         [--shipped policies/act_transfer_cube] [--shipped-episodes 20]
