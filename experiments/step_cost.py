@@ -1,0 +1,56 @@
+"""FLOPs and time of one training step of a profile, on a random batch (no data, no simulator).
+
+    OMP_NUM_THREADS=2 python experiments/step_cost.py act [train.batch_size=8 'task.image_size=[72,96]' ...]
+
+The configuration is composed as `train.py model=<model> train=cpu <overrides>` composes it
+(`act_iace.bench.capacity`); FLOPs are that module's count (forward + backward). The step is
+`Policy.compute_loss`, backward, gradient clipping at 10 and an AdamW step, in fp32 with the backbone in
+channels-last as the trainer runs it; 3 warm-up steps, then the median and minimum of 10. Prints one line.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import torch
+
+from act_iace.bench.capacity import compose_run_config, step_flops
+from act_iace.bench.model import _batch, _stats
+from act_iace.policy import Policy
+
+
+def main(model: str, overrides: list[str]) -> None:
+    cfg = compose_run_config(model, "cpu", overrides)
+    torch.manual_seed(0)
+    policy = Policy(cfg.model, _stats(cfg.model.state_dim), load_pretrained=False)
+    batch = _batch(cfg.model, tuple(cfg.task.image_size), cfg.train.batch_size, torch.device("cpu"))
+    flops = step_flops(policy, batch)
+    policy.model.backbone.to(memory_format=torch.channels_last)
+    batch["images"] = batch["images"].permute(0, 1, 3, 4, 2).contiguous().permute(0, 1, 4, 2, 3)
+    opt = torch.optim.AdamW(policy.parameters(), lr=1e-4, weight_decay=1e-4)
+    policy.train()
+
+    def step() -> float:
+        t0 = time.perf_counter()
+        loss, _ = policy.compute_loss(batch)
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(policy.parameters(), 10.0)
+        opt.step()
+        return time.perf_counter() - t0
+
+    for _ in range(3):
+        step()
+    times = sorted(step() for _ in range(10))
+    median = times[5]
+    print(
+        f"{model} {' '.join(overrides) or '(profile)'}: {flops / 1e9:.1f} GFLOP, median {median:.3f} s/step "
+        f"(min {times[0]:.3f}), {flops / 1e9 / median:.0f} GFLOP/s, 3400 steps {3400 * median / 60:.1f} min"
+    )
+
+
+if __name__ == "__main__":
+    if len(sys.argv) < 2:
+        sys.exit("usage: step_cost.py <model> [override ...]")
+    main(sys.argv[1], sys.argv[2:])
