@@ -2,10 +2,11 @@
 
 1. record `--demos` scripted demonstrations (small images), 2. train a small policy on them (progress:
 steps, loss, ETA), 3. evaluate it, 4. evaluate the policy shipped in `policies/` (trained by this
-repository's train.py with the `cpu` profile; its provenance.json says the commit, config and demo
-seeds) on `--shipped-episodes` episodes with a video of each, 5. print both tables and the video of a
-successful episode. The small policy shows the path working in minutes; the shipped one shows what the
-recipe reaches (half an hour of training on 2 cores, docs/results.md) without waiting for it.
+repository's train.py with the batch-16 profile, `cpu_b16`, then named `cpu`; its provenance.json says
+the commit, config and demo seeds) on `--shipped-episodes` episodes with a video of each, 5. print both
+tables and the video of a successful episode. The small policy shows the path working in minutes; the
+shipped one shows what the recipe reaches (half an hour of training on 2 cores, docs/results.md)
+without waiting for it.
 
 Uses only the repository's entry points (record.py, train.py, eval.py, the table CLI) as subprocesses,
 so it exercises exactly what a user runs. Defaults took 10.4 min on the slowest 2-core CPU we had
@@ -33,7 +34,7 @@ REPO_ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = REPO_ROOT / "policies" / "act_transfer_cube"
 MAKE_SHIPPED = (
     "OMP_NUM_THREADS=2 python experiments/learn.py --model act --steps 3400 --keep-every 850 "
-    "--out outputs/learn/act && python -m act_iace.policy.export outputs/learn/act "
+    "--out outputs/learn/act -- train=cpu_b16 && python -m act_iace.policy.export outputs/learn/act "
     "--out policies/act_transfer_cube --shard-mb 4 (about 45 min on 2 cores; docs/results.md, `make demo`)"
 )
 

@@ -1,8 +1,8 @@
 """FLOPs and time of one training step of a profile, on a random batch (no data, no simulator).
 
-    OMP_NUM_THREADS=2 python experiments/step_cost.py act [train.batch_size=8 'task.image_size=[72,96]' ...]
+    OMP_NUM_THREADS=2 python experiments/step_cost.py [--profile cpu_b16] act [train.batch_size=4 ...]
 
-The configuration is composed as `train.py model=<model> train=cpu <overrides>` composes it
+The configuration is composed as `train.py model=<model> train=<profile> <overrides>` composes it
 (`act_iace.bench.capacity`); FLOPs are that module's count (forward + backward). The step is
 `Policy.compute_loss`, backward, gradient clipping at 10 and an AdamW step, in fp32 with the backbone in
 channels-last as the trainer runs it; 3 warm-up steps, then the median and minimum of 10. Prints one line.
@@ -10,7 +10,7 @@ channels-last as the trainer runs it; 3 warm-up steps, then the median and minim
 
 from __future__ import annotations
 
-import sys
+import argparse
 import time
 
 import torch
@@ -20,8 +20,8 @@ from act_iace.bench.model import _batch, _stats
 from act_iace.policy import Policy
 
 
-def main(model: str, overrides: list[str]) -> None:
-    cfg = compose_run_config(model, "cpu", overrides)
+def main(model: str, overrides: list[str], profile: str = "cpu") -> None:
+    cfg = compose_run_config(model, profile, overrides)
     torch.manual_seed(0)
     policy = Policy(cfg.model, _stats(cfg.model.state_dim), load_pretrained=False)
     batch = _batch(cfg.model, tuple(cfg.task.image_size), cfg.train.batch_size, torch.device("cpu"))
@@ -44,13 +44,17 @@ def main(model: str, overrides: list[str]) -> None:
         step()
     times = sorted(step() for _ in range(10))
     median = times[5]
+    what = " ".join([f"train={profile}", *overrides])
     print(
-        f"{model} {' '.join(overrides) or '(profile)'}: {flops / 1e9:.1f} GFLOP, median {median:.3f} s/step "
+        f"{model} {what}: {flops / 1e9:.1f} GFLOP, median {median:.3f} s/step "
         f"(min {times[0]:.3f}), {flops / 1e9 / median:.0f} GFLOP/s, 3400 steps {3400 * median / 60:.1f} min"
     )
 
 
 if __name__ == "__main__":
-    if len(sys.argv) < 2:
-        sys.exit("usage: step_cost.py <model> [override ...]")
-    main(sys.argv[1], sys.argv[2:])
+    ap = argparse.ArgumentParser(prog="experiments/step_cost.py", description=__doc__.splitlines()[0])
+    ap.add_argument("--profile", default="cpu", help="conf/train/<profile> (default: cpu)")
+    ap.add_argument("model")
+    ap.add_argument("overrides", nargs="*", help="train.py key=value overrides")
+    args = ap.parse_args()
+    main(args.model, args.overrides, args.profile)

@@ -1,10 +1,13 @@
 # @package _global_
 # The CPU recipe (docs/training.md, "what matters at CPU scale"): learns transfer_cube on 2 cores without
-# pretrained weights. Small images, three cameras (both wrist cameras, which the IACE models need, plus
-# the top camera), a smaller transformer, the parallel IACE reading, and a ResNet18 trained end to end
-# from random init with GroupNorm, cut after layer3 (a 96x128 frame is 6x8 tokens), bf16 autocast on CPUs
-# with bf16 units (fp32 elsewhere), and a step budget rather than epochs: 3400 steps are 28-32 min at the
-# 0.50-0.57 s/step the five models took alone on a 2-core AMX machine (docs/results.md).
+# pretrained weights. Small images (72x96), batch 8, three cameras (both wrist cameras, which the IACE
+# models need, plus the top camera), a smaller transformer, the parallel IACE reading, and a ResNet18
+# trained end to end from random init with GroupNorm, cut after layer3 (a 72x96 frame is 5x6 tokens),
+# bf16 autocast on CPUs with bf16 units (fp32 elsewhere), and a step budget rather than epochs. 51.7 GFLOP
+# a step for act, a third of the batch-16 96x128 recipe (`cpu_b16`, which the comparison grid uses). Its
+# 3400 steps took all five models to 95-99% on transfer_cube, in 25-27 min of fp32 training on a 2-core
+# Zen 3 EPYC (0.44-0.48 s/step) and 71 min on a Zen 1 EPYC (1.25 s/step; docs/results.md, "A third of the
+# FLOPs").
 model:
   hidden_dim: 256
   dim_feedforward: 1024
@@ -27,10 +30,10 @@ model:
     lr_backbone: 1.0e-4
 task:
   cameras: [cam_high, cam_left_wrist, cam_right_wrist]
-  image_size: [96, 128]
+  image_size: [72, 96]
 train:
   profile: cpu
-  batch_size: 16
+  batch_size: 8
   epochs: null
   max_steps: 3400
   val_fraction: 0.1

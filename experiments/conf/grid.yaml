@@ -11,7 +11,8 @@
 model: act
 task: lift_board
 seed: 0
-train: cpu           # conf/train/<profile> for train.py, the same for every cell
+train: cpu_b16       # conf/train/<profile> for train.py, the same for every cell: the batch-16 96x128
+                     # recipe every committed cell was trained with (`cpu` until issue 12 made its step cheaper)
 eval: default        # conf/eval/<profile> for eval.py (workers, videos, k of the ensemble mode)
 eval_modes: [chunk:25, ensemble]  # chunk[:steps] | ensemble; the first is eval/eval_results.json
 episodes: 50         # evaluation episodes per mode (seeds from 100000; a result with more is kept)

@@ -48,7 +48,7 @@ def test_dry_run_plans_seed_major_with_both_execution_modes(tmp_path):
         r.stdout.index("grid iace_split/lift_board/s0") : r.stdout.index("grid act/transfer_cube/s0")
     ]
     assert f"record.py task=lift_board num_episodes=50 out_dir={data / 'lift_board'}" in cell
-    assert "train=cpu" in cell and f"task.dataset_dir={data / 'lift_board'}" in cell
+    assert "train=cpu_b16" in cell and f"task.dataset_dir={data / 'lift_board'}" in cell
     assert "checkpoint=last episodes=50 mode=chunk chunk_steps=25 fresh=true" in cell
     assert "checkpoint=last episodes=50 mode=ensemble fresh=true" in cell
     assert f"export to {results / 'iace_split_lift_board_s0'}" in cell
@@ -60,7 +60,7 @@ def test_capacity_matched_variant_has_its_own_directories(tmp_path):
               "task=lift_board", cwd=tmp_path)  # fmt: skip
     assert r.returncode == 0, r.stderr[-2000:]
     assert [m for m, *_ in PLAN.findall(r.stdout)] == ["iace_single", "iace_split"]
-    assert "train=cpu model.local_enc_layers=1" in r.stdout
+    assert "train=cpu_b16 model.local_enc_layers=1" in r.stdout
     # relative directories are the launch directory's
     assert f"export to {tmp_path / 'results' / 'cpu-capmatch' / 'iace_split_lift_board_s0'})" in r.stdout
     assert f"hydra.run.dir={tmp_path / 'outputs' / 'grid-capmatch' / 'iace_split_lift_board_s0'}" in r.stdout
@@ -79,7 +79,7 @@ def test_split_variant_trains_seed_1_on_seed_0s_split_in_its_own_directories(tmp
     r = _grid("-m", "--config-name", "grid_split", "dry_run=true", f"data={tmp_path / 'data'}", cwd=tmp_path)
     assert r.returncode == 0, r.stderr[-2000:]
     assert PLAN.findall(r.stdout) == [("act", "handover_can", "1", "train")]
-    assert "seed=1 train=cpu train.split_seed=0 train.amp=false " in r.stdout
+    assert "seed=1 train=cpu_b16 train.split_seed=0 train.amp=false " in r.stdout
     assert f"export to {tmp_path / 'results' / 'cpu-split0' / 'act_handover_can_s1'})" in r.stdout
 
 
@@ -102,3 +102,21 @@ def test_launchers_compose(tmp_path):
     for launcher, key in (("joblib", "n_jobs"), ("submitit_slurm", "partition")):
         r = _grid(f"hydra/launcher={launcher}", "--cfg", "hydra", "-p", "hydra.launcher", cwd=tmp_path)
         assert r.returncode == 0 and key in r.stdout, r.stderr[-2000:]
+
+
+def test_step_cost_times_the_profile_it_is_given():
+    """experiments/step_cost.py composes `train=<profile>` plus overrides and prints one line: FLOPs of a step
+    (the count `bench capacity` makes) and its median time; the batch override must show in the FLOPs."""
+    out = {}
+    for batch in (1, 2):
+        cmd = [sys.executable, str(ROOT / "experiments" / "step_cost.py"), "--profile", "smoke", "act",
+               f"train.batch_size={batch}"]  # fmt: skip
+        r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600)
+        assert r.returncode == 0, r.stderr[-2000:]
+        m = re.fullmatch(
+            rf"act train=smoke train.batch_size={batch}: ([\d.]+) GFLOP, median ([\d.]+) s/step .*min\n",
+            r.stdout,
+        )
+        assert m, r.stdout
+        out[batch] = float(m.group(1))
+    assert 1.8 < out[2] / out[1] < 2.2  # FLOPs are linear in the batch

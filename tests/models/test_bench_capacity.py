@@ -9,10 +9,11 @@ TINY = ["task.image_size=[24,32]"]  # the smoke profile's sizes, stated once mor
 
 
 def test_config_is_the_profiles_as_train_py_composes_it():
-    cfg = compose_run_config("iace_split", "cpu", ["model.local_enc_layers=1"])
-    assert (cfg.model.hidden_dim, cfg.model.chunk_size, cfg.train.batch_size) == (256, 50, 16)
-    assert tuple(cfg.task.image_size) == (96, 128) and len(cfg.task.cameras) == 3
-    assert (cfg.model.local_enc_layers, cfg.model.iace_layers) == (1, 2)
+    for profile, batch, hw in (("cpu", 8, (72, 96)), ("cpu_b16", 16, (96, 128))):
+        cfg = compose_run_config("iace_split", profile, ["model.local_enc_layers=1"])
+        assert (cfg.model.hidden_dim, cfg.model.chunk_size, cfg.train.batch_size) == (256, 50, batch)
+        assert tuple(cfg.task.image_size) == hw and len(cfg.task.cameras) == 3
+        assert (cfg.model.local_enc_layers, cfg.model.iace_layers, cfg.train.profile) == (1, 2, profile)
 
 
 def test_flops_are_positive_and_grow_with_the_batch():

@@ -15,7 +15,7 @@ from act_iace.training import load_run_config, run_config_from_dict
 
 CONF = Path(__file__).resolve().parents[2] / "conf"
 TASKS = sorted(p.stem for p in (CONF / "task").glob("*.yaml"))
-PROFILES = ("paper", "cpu", "smoke")
+PROFILES = ("paper", "cpu", "cpu_b16", "smoke")
 DESIGN_TASKS = {
     "fold_towel": "async",
     "handover_bag": "async",
@@ -98,6 +98,38 @@ def test_profiles_hold_their_recipes():
     assert max(cpu.task.image_size) <= 160 and cpu.train.epochs is None and cpu.train.max_steps > 0
     # a command-line override still beats the profile
     assert _typed(["train=cpu", "model.hidden_dim=128"]).model.hidden_dim == 128
+
+
+def test_cpu_is_the_cheaper_step_and_cpu_b16_the_grids_recipe():
+    cpu, b16 = _typed(["train=cpu"]), _typed(["train=cpu_b16"])
+    assert (cpu.train.batch_size, cpu.task.image_size) == (8, (72, 96))
+    assert (b16.train.profile, b16.train.batch_size, b16.task.image_size) == ("cpu_b16", 16, (96, 128))
+    assert b16.model == cpu.model and b16.optim == cpu.optim and b16.train.max_steps == cpu.train.max_steps
+
+
+GRID_CELLS = ["act_lift_board_s0", "iace_split_transfer_cube_s0", "noiace_single_handover_can_s2"]
+
+
+@pytest.mark.parametrize("cell", GRID_CELLS)
+def test_cpu_b16_composes_to_what_the_committed_grid_cells_were_trained_with(cell: str):
+    """The grid names `cpu_b16` so that its remaining cells train the recipe of the finished ones (which
+    recorded it under its old name, `cpu`): every model/task/train value they saved is what it gives now."""
+    import yaml
+
+    saved = yaml.safe_load((CONF.parent / "results" / "cpu" / cell / "config.yaml").read_text())
+    name, seed = cell.rsplit("_s", 1)
+    model = max((m for m in MODELS if name.startswith(m + "_")), key=len)
+    overrides = [f"model={model}", f"task={name[len(model) + 1 :]}", "train=cpu_b16", f"seed={seed}"]
+    now = OmegaConf.to_container(_compose(overrides), resolve=True)
+    assert saved["train"].pop("profile") == "cpu" and now["train"].pop("profile") == "cpu_b16"
+    for group in ("model", "task", "train"):
+        differ = {
+            k: (v, now[group].get(k))
+            for k, v in saved[group].items()
+            # which snapshots are kept, where the demos are, amp (bf16 where the CPU has it; not a variant)
+            if now[group].get(k) != v and k not in ("keep_every_steps", "dataset_dir", "amp")
+        }
+        assert not differ, f"{cell} {group}: saved vs now {differ}"
 
 
 def test_augmentation_needs_images_not_cached_features():
