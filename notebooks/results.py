@@ -65,13 +65,13 @@ else:
     print(f"no run under {OUTPUTS} has eval/eval_results_<mode>.json for a mode of {MODES}")
 
 # %% [markdown]
-# ## The paper's claims, checked with paired tests
+# ## The paper's claims, tested over training runs
 #
 # Each claim (IACE-split first on asynchronous tasks, IACE-single first on synchronous ones, both ahead
-# of ACT and of their ablations over the two kinds) as paired comparisons on the same training and
-# evaluation seeds (`act_iace.evaluation.claims`; every comparison: `python -m
-# act_iace.evaluation.claims <dir> --mode chunk25,ensemble`). Runs without per-episode outcomes pair
-# with nothing, so their claims wait.
+# of ACT and of their ablations over the two kinds) as comparisons over training runs: one unit per
+# (task, training seed), the sign-flip test over the units, Holm within each claim set
+# (`act_iace.evaluation.claims`; every comparison: `python -m act_iace.evaluation.claims <dir> --mode
+# chunk25,ensemble`). Runs without per-episode outcomes pair with nothing, so their claims wait.
 
 # %%
 claims = [c for mode, _ in by_mode for c in check(runs_of_mode[mode], mode)]
@@ -83,9 +83,8 @@ else:
 # %% [markdown]
 # ## One model, two training seeds
 #
-# The paired tests above take the episode as the unit, so the spread between training seeds is in none
-# of their intervals. Here each model is paired with itself trained on another seed, on the same
-# evaluation episodes (`act_iace.evaluation.seed_spread`; `python -m act_iace.evaluation.seed_spread <dir>
+# How far the training seed alone moves a model, the reason the claims take the run as the unit: each
+# model is paired with itself trained on another seed, on the same evaluation episodes (`act_iace.evaluation.seed_spread`; `python -m act_iace.evaluation.seed_spread <dir>
 # --mode chunk25`): a decided row is a gap that the training seed alone made.
 
 # %%

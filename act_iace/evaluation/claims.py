@@ -1,49 +1,58 @@
-"""The paper's claims, checked against results: which hold, which the results contradict, and which the
-paired comparisons cannot decide yet.
+"""The paper's claims, tested with training runs as the unit: which hold, which the results contradict,
+and which the grid cannot decide.
 
-    python -m act_iace.evaluation.claims results/cpu [--mode chunk25,ensemble] [--alpha 0.05]
-        [--format md|brief|json]
+    python -m act_iace.evaluation.claims results/table [--mode chunk25,ensemble] [--alpha 0.05]
+        [--format md|brief|json] [--train-seeds 0,1]
 
-The claims, in the paper's words (Motoda et al., Sec. IV) and the issue's:
-- on each *asynchronous* task, IACE with split decoders (`iace_split`) outperforms the other four models;
-- on each *synchronous* task, IACE with a single decoder (`iace_single`) outperforms the other four;
-- over the synchronous and asynchronous tasks together, each IACE model is ahead of `act` (the issue
-  reads the paper's table as about +8-9 points on average) and of its own ablation without IACE
-  (`iace_single` of `noiace_single`, `iace_split` of `noiace_split`).
+The claims, in the paper's words (Motoda et al., Sec. IV), each a *claim set* of comparisons:
+- over the *asynchronous* tasks, IACE with split decoders (`iace_split`) is ahead of each of the other
+  four models; over the *synchronous* tasks, IACE with a single decoder (`iace_single`) is;
+- over all synchronous and asynchronous tasks, each IACE model is ahead of `act` (the paper's table reads
+  as about +8-9 points on average), and each is ahead of its own ablation without IACE (`iace_single` of
+  `noiace_single`, `iace_split` of `noiace_split`);
+- per task, the model the paper puts first for the task's kind is ahead of each of the other four (left
+  out where the task is its kind's only one: the kind's claim is then the task's).
 A task's kind is the one its eval_results.json records; anchor tasks (transfer_cube) are left out, as the
 paper has none.
 
-Every comparison is the paired one of `act_iace.evaluation.paired`: the same training seeds and evaluation
-seeds, the exact two-sided McNemar p and Newcombe's 95% interval, episodes as the unit (so the spread
-between training seeds is not in them; the per-seed differences are shown). Pooled comparisons add the
-2x2 tables of the tasks, so each task weighs by its pairs. Verdicts:
-- a comparison *holds* when the claimed model is ahead with p < alpha, is *contradicted* when it is
-  behind with p < alpha, and is *undecided* otherwise;
-- a claim of k comparisons ("ahead of each of the other four") *holds* when all k hold (an
-  intersection-union test: level alpha as it stands), is *contradicted* when one of them is behind with
-  p < alpha / k (Bonferroni over the k, so that one chance loss among four does not refute it), and is
-  *undecided* otherwise; a claim whose cells are not all there *waits* for them (and still shows what the
-  cells so far say), unless what is there already contradicts it. A cell is wanted when another model has
-  that training seed on the task, or, for a pooled claim, on any of its tasks.
+**The unit is the training run.** A comparison of model M with a rival R has one unit per (task, training
+seed) that both have: the difference of the two runs' success rates over the evaluation episodes both ran,
+paired by evaluation seed (the pairs of `act_iace.evaluation.paired`). Its test is the exact two-sided
+sign-flip permutation test of the mean unit difference (`stats.sign_flip_p`), its interval Student's t
+interval over the units (`stats.mean_interval`); each unit weighs the same, whatever its task. With n
+units the test cannot reach a p below 2 / 2^n (0.25 with 3 seeds of one task), which every row shows.
+**Multiplicity**: Holm's correction within each claim set and execution mode (`stats.holm`): the four
+comparisons of a kind's or a task's claim, the two of "ahead of `act`", the two of "ahead of its
+ablation". A comparison *holds* when the claimed model is ahead with Holm-adjusted p < alpha, is
+*contradicted* when it is behind with adjusted p < alpha, and is *undecided* otherwise. A claim *holds*
+when every comparison of it does, is *contradicted* when one is, *waits* while cells are missing (a
+training seed another model has on one of its tasks; a contradiction stands without them) and is
+*undecided* otherwise.
+
+Each comparison also keeps the exact McNemar p over the pooled episodes, labelled "networks differ": it
+answers whether these particular trained networks differ, never whether the architectures do (the spread
+between training seeds is not in it), so it decides no verdict here.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 
 from act_iace.evaluation.paired import PairedRow, compare
 from act_iace.evaluation.runs import RunRecord, load_sources, parse_sources, parse_train_seeds
-from act_iace.evaluation.stats import mcnemar_exact_p, paired_difference_interval
+from act_iace.evaluation.stats import holm, mcnemar_exact_p, mean_interval, sign_flip_p, smallest_sign_flip_p
 from act_iace.evaluation.table import MODEL_ORDER, TASK_ORDER, mode_title, ordered
 from act_iace.user_errors import UserError, run_main
 
 CLAIMED_BEST = {"async": "iace_split", "sync": "iace_single"}
 ABLATION = {"iace_single": "noiace_single", "iace_split": "noiace_split"}
 CLAIM_KINDS = ("async", "sync")
+KIND_WORDS = {"async": "asynchronous", "sync": "synchronous"}
 
 HOLDS, CONTRADICTED, UNDECIDED, WAITS = "holds", "contradicted", "undecided", "waits"
 
@@ -52,23 +61,27 @@ HOLDS, CONTRADICTED, UNDECIDED, WAITS = "holds", "contradicted", "undecided", "w
 class Comparison:
     model: str  # the model the claim puts ahead
     rival: str
-    scope: str  # a task, or "task + task" when pooled
-    pairs: int
-    seeds: list[int]  # training seeds that contributed pairs (on every task of the scope)
-    diff: float  # model - rival over the pairs, in [-1, 1]
-    ci_low: float
-    ci_high: float
-    p_value: float
-    b: int  # model succeeded, rival failed
+    scope: str  # a task, or "task + task" over several
+    units: list[str]  # "task s<seed>": the training runs compared, one difference each
+    unit_diffs: list[float]  # model - rival on each unit's paired episodes, in [-1, 1]
+    diff: float  # mean of unit_diffs
+    ci_low: float | None  # Student's t 95% interval over the units (None: fewer than 2, or no spread)
+    ci_high: float | None
+    p_value: float  # exact two-sided sign-flip permutation test over the units
+    p_holm: float  # Holm-adjusted within the claim set
+    min_p: float  # the smallest p the test can reach with this many units
+    verdict: str  # holds | contradicted | undecided (from p_holm)
+    pairs: int  # evaluation episodes paired, over all units
+    b: int  # model succeeded, rival failed (pooled episodes)
     c: int
+    networks_p: float  # exact McNemar over the pooled episodes: do these trained networks differ?
     precision: str
-    seed_diffs: list[float]  # the difference on each training seed's pairs alone
-    verdict: str  # holds | contradicted | undecided
 
 
 @dataclass(frozen=True)
 class Claim:
     text: str
+    family: str  # the claim set its Holm correction runs over
     mode: str | None
     comparisons: list[Comparison]
     expected: int  # comparisons the claim needs
@@ -79,36 +92,43 @@ class Claim:
     confounded: bool = False
 
 
-def _verdict(diff: float, p: float, alpha: float) -> str:
-    if p < alpha:
-        return HOLDS if diff > 0 else CONTRADICTED
-    return UNDECIDED
+def _units(rows: Sequence[PairedRow]) -> tuple[list[str], list[float]]:
+    names, diffs = [], []
+    for r in rows:
+        for seed, d in zip(r.seeds, r.seed_diffs):
+            names.append(f"{r.task} s{seed}")
+            diffs.append(d)
+    return names, diffs
 
 
-def _pool(rows: Sequence[PairedRow], scope: str, alpha: float) -> Comparison:
-    """One comparison from the 2x2 tables of rows (one per task) of the same model and rival."""
-    a = sum(r.a for r in rows)
-    b = sum(r.b for r in rows)
-    c = sum(r.c for r in rows)
-    n = sum(r.pairs for r in rows)
-    lo, hi = paired_difference_interval(a, b, c, n - a - b - c)
-    seeds = sorted(set.intersection(*(set(r.seeds) for r in rows)))
-    seed_diffs = []
-    for s in seeds:  # per seed: the pooled difference over the tasks' pairs of that seed
-        num = sum(r.seed_diffs[r.seeds.index(s)] * r.seed_pairs[r.seeds.index(s)] for r in rows)
-        seed_diffs.append(num / sum(r.seed_pairs[r.seeds.index(s)] for r in rows))
-    labels = sorted({r.precision for r in rows})
-    diff, p = (b - c) / n, mcnemar_exact_p(b, c)
+def _compare(rows: Sequence[PairedRow], p_holm: float | None = None, alpha: float = 0.05) -> Comparison:
+    """One comparison over the units of `rows` (one PairedRow per task, same model and rival)."""
+    names, diffs = _units(rows)
+    lo, hi = mean_interval(diffs)
+    b, c = sum(r.b for r in rows), sum(r.c for r in rows)
+    p = sign_flip_p(diffs)
+    adjusted = p if p_holm is None else p_holm
+    diff = sum(diffs) / len(diffs)
+    verdict = (HOLDS if diff > 0 else CONTRADICTED) if adjusted < alpha else UNDECIDED
     return Comparison(
-        model=rows[0].model, rival=rows[0].baseline, scope=scope, pairs=n, seeds=seeds, diff=diff,
-        ci_low=lo, ci_high=hi, p_value=p, b=b, c=c, precision="; ".join(labels), seed_diffs=seed_diffs,
-        verdict=_verdict(diff, p, alpha),
+        model=rows[0].model, rival=rows[0].baseline, scope=" + ".join(r.task for r in rows), units=names,
+        unit_diffs=diffs, diff=diff, ci_low=None if math.isnan(lo) else lo,
+        ci_high=None if math.isnan(hi) else hi, p_value=p, p_holm=adjusted,
+        min_p=smallest_sign_flip_p(len(diffs)), verdict=verdict, pairs=sum(r.pairs for r in rows), b=b, c=c,
+        networks_p=mcnemar_exact_p(b, c), precision="; ".join(sorted({r.precision for r in rows})),
     )  # fmt: skip
 
 
-def _claim(text: str, mode: str | None, comps: list[Comparison], expected: int, missing: list[str],
-           alpha: float) -> Claim:  # fmt: skip
-    if any(c.verdict == CONTRADICTED and c.p_value < alpha / expected for c in comps):
+def _family(groups: Sequence[Sequence[PairedRow]], alpha: float) -> list[Comparison]:
+    """The comparisons of one claim set, Holm-corrected together."""
+    raw = [_compare(g, alpha=alpha) for g in groups]
+    adjusted = holm([c.p_value for c in raw])
+    return [_compare(g, p, alpha) for g, p in zip(groups, adjusted)]
+
+
+def _claim(text: str, family: str, mode: str | None, comps: list[Comparison], expected: int,
+           missing: list[str]) -> Claim:  # fmt: skip
+    if any(c.verdict == CONTRADICTED for c in comps):
         verdict = CONTRADICTED
     elif missing:
         verdict = WAITS
@@ -117,7 +137,7 @@ def _claim(text: str, mode: str | None, comps: list[Comparison], expected: int, 
     else:
         verdict = UNDECIDED
     confounded = any(" vs " in c.precision for c in comps)
-    return Claim(text, mode, comps, expected, sorted(missing), verdict, confounded)
+    return Claim(text, family, mode, comps, expected, sorted(missing), verdict, confounded)
 
 
 def check(records: Sequence[RunRecord], mode: str | None = None, alpha: float = 0.05) -> list[Claim]:
@@ -135,10 +155,12 @@ def check(records: Sequence[RunRecord], mode: str | None = None, alpha: float = 
             reports[rival] = compare(records, baseline=rival, mode=mode).rows
         return next((r for r in reports[rival] if r.model == model and r.task == task), None)
 
+    def rows_of(model: str, rival: str, among: Sequence[str]) -> list[PairedRow]:
+        return [r for t in among if (r := row(model, rival, t)) is not None]
+
     def missing_of(models: Sequence[str], among: Sequence[str]) -> list[str]:
         """ "model/task s0,1" for each cell that lacks a training seed another model has on a task of
-        `among`: a pooled claim waits until each of its tasks has the seeds any of them has, so that a seed
-        one task already has cannot tilt the pool towards that task."""
+        `among`, or that is there but pairs with nothing (no per-episode outcomes)."""
         wanted = set.union(*(seeds_of[t] for t in among))
         out = []
         for t in among:
@@ -148,32 +170,48 @@ def check(records: Sequence[RunRecord], mode: str | None = None, alpha: float = 
                     out.append(f"{m}/{t} s{','.join(lacking)}")
         return out
 
-    def unpaired(model: str, rivals: Sequence[str], among: Sequence[str]) -> list[str]:
-        """Cells that are there but pair with nothing (no shared seed, or outcomes not kept)."""
-        return [f"{model}/{t} paired with {r}" for t in among for r in rivals if row(model, r, t) is None]
+    def unpaired(pairs: Sequence[tuple[str, str]], among: Sequence[str]) -> list[str]:
+        return [f"{m}/{t} paired with {r}" for t in among for m, r in pairs if row(m, r, t) is None]
 
-    claims = []
-    for task in tasks:
-        best = CLAIMED_BEST[kind_of[task]]
-        rivals = [m for m in MODEL_ORDER if m != best]
-        comps = []
-        for rival in rivals:
-            r = row(best, rival, task)
-            if r is not None:
-                comps.append(_pool([r], task, alpha))
-        text = f"{task} ({kind_of[task]}): `{best}` ahead of each of the other four models"
-        missing = missing_of([best, *rivals], [task]) or unpaired(best, rivals, [task])
-        claims.append(_claim(text, mode, comps, len(rivals), missing, alpha))
+    def claim_set(family: str, claims: Sequence[tuple[str, str, str]], among: Sequence[str]) -> list[Claim]:
+        """Claims (text, model, rival) over the tasks `among`, one Holm family; a claim of one model against
+        several rivals is given as several entries with the same text."""
+        pairs = [(m, r) for _, m, r in claims]
+        groups = [g for m, r in pairs if (g := rows_of(m, r, among))]
+        comps = iter(_family(groups, alpha))
+        by_pair = {(m, r): next(comps) for m, r in pairs if rows_of(m, r, among)}
+        out = []
+        for text in dict.fromkeys(t for t, _, _ in claims):
+            mine = [(m, r) for t, m, r in claims if t == text]
+            models = sorted({x for p in mine for x in p}, key=MODEL_ORDER.index)
+            missing = missing_of(models, among) or unpaired(mine, among)
+            found = [by_pair[p] for p in mine if p in by_pair]
+            out.append(_claim(text, family, mode, found, len(mine), missing))
+        return out
+
+    out: list[Claim] = []
+    for kind in CLAIM_KINDS:
+        among = [t for t in tasks if kind_of[t] == kind]
+        if among:
+            best = CLAIMED_BEST[kind]
+            text = f"{KIND_WORDS[kind]} tasks ({', '.join(among)}): `{best}` ahead of each of the other four"
+            out += claim_set(kind, [(text, best, r) for r in MODEL_ORDER if r != best], among)
     if tasks:
-        scope = " + ".join(tasks)
-        for model in CLAIMED_BEST.values():
-            for rival, what in (("act", "`act`"), (ABLATION[model], f"its ablation `{ABLATION[model]}`")):
-                rows = [r for t in tasks if (r := row(model, rival, t)) is not None]
-                comps = [_pool(rows, " + ".join(r.task for r in rows), alpha)] if rows else []
-                text = f"{scope}, pooled: `{model}` ahead of {what}"
-                missing = missing_of([model, rival], tasks) or unpaired(model, [rival], tasks)
-                claims.append(_claim(text, mode, comps, 1, missing, alpha))
-    return claims
+        models = list(CLAIMED_BEST.values())
+        scope = f"{len(tasks)} tasks" if len(tasks) > 1 else tasks[0]
+        out += claim_set(
+            "ahead of act", [(f"{scope}: `{m}` ahead of `act`", m, "act") for m in models], tasks
+        )
+        out += claim_set("ahead of its ablation", [
+            (f"{scope}: `{m}` ahead of its ablation `{ABLATION[m]}`", m, ABLATION[m]) for m in models
+        ], tasks)  # fmt: skip
+    for task in tasks:
+        if sum(kind_of[t] == kind_of[task] for t in tasks) == 1:
+            continue  # the kind's claim is this task's
+        best = CLAIMED_BEST[kind_of[task]]
+        text = f"{task} ({kind_of[task]}): `{best}` ahead of each of the other four"
+        out += claim_set(task, [(text, best, r) for r in MODEL_ORDER if r != best], [task])
+    return out
 
 
 @dataclass(frozen=True)
@@ -207,43 +245,58 @@ def orderings(records: Sequence[RunRecord], mode: str | None) -> list[Ordering]:
     return out
 
 
-def _qualifiers(cl: Claim) -> str:
-    """What follows a verdict: the cells it waits for, and the precision confound."""
+def _qualifiers(cl: Claim, alpha: float) -> str:
+    """What follows a verdict: the cells it waits for, a test that cannot reach alpha, a precision
+    confound."""
     text = ""
     if cl.missing:  # a contradiction stands before every cell is in; say which are still out
         text = f" ({'' if cl.verdict == WAITS else 'so far; waits '}for {', '.join(cl.missing)})"
+    if cl.verdict in (UNDECIDED, WAITS) and cl.comparisons and all(c.min_p >= alpha for c in cl.comparisons):
+        n = max(len(c.units) for c in cl.comparisons)
+        text += f" (cannot decide: {n} training runs reach p >= {smallest_sign_flip_p(n):.2g})"
     return text + (", confounded by precision" if cl.confounded else "")
 
 
-def _pct(x: float) -> str:
-    return f"{100 * x:+.1f}"
+def _pct(x: float | None) -> str:
+    return "—" if x is None else f"{100 * x:+.1f}"
+
+
+def _interval(c: Comparison) -> str:
+    return f"{_pct(c.diff)} [{_pct(c.ci_low)}, {_pct(c.ci_high)}]"
+
+
+def _per_unit(c: Comparison) -> str:
+    """The unit differences in points: every unit when few, else their range."""
+    if len(c.units) <= 4:
+        return ", ".join(f"{u.split(' ')[-1] if ' + ' not in c.scope else u} {100 * d:+.0f}"
+                         for u, d in zip(c.units, c.unit_diffs))  # fmt: skip
+    return f"{len(c.units)} runs, {100 * min(c.unit_diffs):+.0f} to {100 * max(c.unit_diffs):+.0f}"
 
 
 def to_markdown(claims: list[Claim], alpha: float, orders: Sequence[Ordering] = ()) -> str:
     lines = [
-        f"**The paper's claims against these results** (alpha = {alpha}). Each comparison is paired on the "
-        "same training and evaluation seeds: difference in points with Newcombe's 95% interval, exact "
-        "McNemar p, the difference on each training seed alone; episodes are the unit. A claim of k "
-        f"comparisons holds when all k do (p < {alpha}), is contradicted when one goes the other way with "
-        f"p < {alpha}/k, and waits while cells are missing.",
+        f"**The paper's claims, training runs as the unit** (alpha = {alpha}). A unit is one training "
+        "seed on one task: the two models' difference in success on the same evaluation episodes. "
+        "Difference: mean over the units, in points, with Student's t 95% interval; p: exact sign-flip "
+        "permutation test over the units; Holm: adjusted within the claim set. The last p (McNemar over "
+        "the pooled episodes) says only whether these trained networks differ.",
         "",
-        "| execution | claim | verdict | comparison | pairs | difference [95%] | per seed | p | precision |",
-        "|---|---|---|---|---:|---|---|---:|---|",
+        "| execution | claim | verdict | comparison | runs | difference [95%] | per run | p | Holm p | "
+        "networks differ p | precision |",
+        "|---|---|---|---|---:|---|---|---:|---:|---:|---|",
     ]
     for cl in claims:
-        verdict = cl.verdict + _qualifiers(cl)
+        verdict = cl.verdict + _qualifiers(cl, alpha)
         first = True
         for c in cl.comparisons or [None]:
             head = f"{mode_title(cl.mode)} | {cl.text} | **{verdict}**" if first else " | | "
             first = False
             if c is None:
-                lines.append(f"| {head} | — | | | | | |")
+                lines.append(f"| {head} | — | | | | | | | |")
                 continue
-            per_seed = _per_seed(c)
             lines.append(
-                f"| {head} | {c.model} − {c.rival} ({c.scope}): {c.verdict} | {c.pairs} | "
-                f"{_pct(c.diff)} [{_pct(c.ci_low)}, {_pct(c.ci_high)}] | {per_seed} | {c.p_value:.2g} | "
-                f"{c.precision} |"
+                f"| {head} | {c.model} − {c.rival}: {c.verdict} | {len(c.units)} | {_interval(c)} | "
+                f"{_per_unit(c)} | {c.p_value:.2g} | {c.p_holm:.2g} | {c.networks_p:.2g} | {c.precision} |"
             )
     if orders:
         lines += ["", "**Order of the models** (success %, pooled over each model's training seeds):", "",
@@ -261,36 +314,19 @@ def to_markdown(claims: list[Claim], alpha: float, orders: Sequence[Ordering] = 
     return "\n".join(lines) + "\n"
 
 
-def _per_seed(c: Comparison) -> str:
-    """The difference on each training seed alone, in points: "s0 -14, s1 +14"."""
-    return ", ".join(f"s{s} {100 * d:+.0f}" for s, d in zip(c.seeds, c.seed_diffs))
-
-
-def _seeds_split(c: Comparison) -> str:
-    """The brief's warning (e.g. "; seeds split: s0 -14, s1 +14") when the training seeds' own differences
-    have opposite signs: the difference and its p then average seeds that disagree, which episodes hide."""
-    if not (any(d > 0 for d in c.seed_diffs) and any(d < 0 for d in c.seed_diffs)):
-        return ""
-    return "; seeds split: " + _per_seed(c)
-
-
-def _brief_cell(cl: Claim) -> str:
-    text = f"**{cl.verdict}**" + _qualifiers(cl)
+def _brief_cell(cl: Claim, alpha: float) -> str:
+    text = f"**{cl.verdict}**" + _qualifiers(cl, alpha)
     if cl.expected == 1 and cl.comparisons:
         (c,) = cl.comparisons
-        scope = "" if " + " in c.scope or not cl.missing else f" ({c.scope} alone)"
-        interval = f"{_pct(c.diff)} [{_pct(c.ci_low)}, {_pct(c.ci_high)}]{scope}"
-        return text + f": {interval} (p = {c.p_value:.2g}{_seeds_split(c)})"
-    parts = [
-        f"{100 * c.diff:+.0f} vs `{c.rival}` (p = {c.p_value:.2g}{_seeds_split(c)})" for c in cl.comparisons
-    ]
+        return text + f": {_interval(c)} over {len(c.units)} runs (p = {c.p_value:.2g}, Holm {c.p_holm:.2g})"
+    parts = [f"{100 * c.diff:+.0f} vs `{c.rival}` (Holm p = {c.p_holm:.2g})" for c in cl.comparisons]
     return text + (": " + ", ".join(parts) if parts else "")
 
 
-def to_brief(claims: list[Claim], modes: Sequence[str | None]) -> str:
+def to_brief(claims: list[Claim], modes: Sequence[str | None], alpha: float = 0.05) -> str:
     """One row per claim, one column per execution mode: the verdict and its differences (points)."""
     texts = list(dict.fromkeys(c.text for c in claims))
-    cell = {(c.text, c.mode): _brief_cell(c) for c in claims}
+    cell = {(c.text, c.mode): _brief_cell(c, alpha) for c in claims}
     lines = [
         "| claim | " + " | ".join(mode_title(m) for m in modes) + " |",
         "|---|" + "---|" * len(modes),
@@ -341,7 +377,7 @@ def main(argv: list[str] | None = None) -> int:
                "orderings": [asdict(o) for o in orders]}  # fmt: skip
         sys.stdout.write(json.dumps(doc, indent=1) + "\n")
     elif args.format == "brief":
-        sys.stdout.write(to_brief(claims, modes))
+        sys.stdout.write(to_brief(claims, modes, args.alpha))
     else:
         order = {m: i for i, m in enumerate(modes)}  # by task, then mode
         orders.sort(key=lambda o: (TASK_ORDER.index(o.task) if o.task in TASK_ORDER else 99, order[o.mode]))

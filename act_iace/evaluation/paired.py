@@ -13,6 +13,8 @@ paired difference (act_iace.evaluation.stats.paired_difference_interval), and th
 the two runs (run.json `precision`): "fp32 vs bf16" marks pairs whose runs trained in different precisions,
 on different machines, so that their difference is confounded with it.
 
+This answers "do these particular trained networks differ?", never "is this architecture better?" (that
+is a question about training runs, and `act_iace.evaluation.claims` answers it with the run as the unit).
 Both treat *episodes* as the unit: pairs pooled over training seeds are taken as independent, so the
 spread between training seeds (a second source of variance) is not in the interval or the p-value.
 With more than one training seed, each row also gives the difference on each seed's pairs alone
@@ -193,8 +195,9 @@ def to_markdown(report: PairedReport) -> str:
     source = "eval_results.json" if report.mode is None else f"eval_results_{report.mode}.json"
     by_seed = any(len(r.seeds) > 1 for r in report.rows)
     lines = [
-        f"**Paired comparison with `{report.baseline}`** (execution: {'; '.join(report.executions) or '—'}, "
-        f"from {source}). Pairs: the same training seed and evaluation seed. Difference in percentage "
+        f"**Do these trained networks differ from `{report.baseline}`'s?** (execution: "
+        f"{'; '.join(report.executions) or '—'}, from {source}; whether the *architectures* differ is a "
+        "question about training runs: `act_iace.evaluation.claims`). Pairs: the same training seed and evaluation seed. Difference in percentage "
         "points with Newcombe's 95% interval (method 10); p: exact two-sided McNemar test; b: episodes only "
         f"the model solved, c: only `{report.baseline}` solved. Episodes are the unit: training-seed "
         "variance is not included"

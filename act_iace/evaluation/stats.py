@@ -1,5 +1,11 @@
-"""Success-rate statistics: Wilson score intervals, means over seeds, and paired comparisons (McNemar,
-Newcombe's interval for a paired difference)."""
+"""Success-rate statistics: Wilson score intervals, means over seeds, paired comparisons of two trained
+networks over episodes (McNemar, Newcombe's interval), and comparisons of two models over training runs
+(the sign-flip permutation test, the t interval and Holm's correction, through scipy and statsmodels).
+
+Two questions, two units (CONTRIBUTING.md, 'Statistics'): "do these two trained networks differ?" has the
+episode as its unit (`mcnemar_exact_p`, `paired_difference_interval`); "is architecture A better than B?"
+has the training run as its unit (`sign_flip_p`, `mean_interval`, `holm`), because retraining a model with
+another seed moves it far more than the episodes of one run vary."""
 
 from __future__ import annotations
 
@@ -7,6 +13,9 @@ import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+
+import numpy as np
+from scipy import stats as _scipy_stats
 
 Z95 = 1.959963984540054  # two-sided 95% normal quantile
 
@@ -69,11 +78,10 @@ def mcnemar_exact_p(b: int, c: int) -> float:
     """
     if b < 0 or c < 0:
         raise ValueError(f"mcnemar_exact_p: counts must be >= 0, got b={b}, c={c}")
-    n = b + c
-    if n == 0:
+    if b + c == 0:
         return 1.0
-    tail = sum(math.comb(n, k) for k in range(min(b, c) + 1)) / 2**n
-    return min(1.0, 2.0 * tail)
+    # the binomial test of b out of b + c at 1/2; for a symmetric null its two-sided p is twice the tail
+    return float(_scipy_stats.binomtest(b, b + c, 0.5).pvalue)
 
 
 def paired_difference_interval(a: int, b: int, c: int, d: int, z: float = Z95) -> tuple[float, float]:
@@ -186,3 +194,57 @@ def detectable_difference(
         else:
             lo = mid
     return hi
+
+
+# Above this many units the sign-flip test draws random sign patterns instead of enumerating all 2^n.
+EXACT_SIGN_FLIP_UNITS = 16
+SIGN_FLIP_RESAMPLES = 99_999
+
+
+def sign_flip_p(diffs: Sequence[float], seed: int = 0) -> float:
+    """Two-sided p of the paired sign-flip permutation test that the mean of `diffs` is 0.
+
+    Each value is one unit's difference between two models (one training seed on one task: the two runs'
+    success rates on the same evaluation episodes). Under the null that the two architectures are
+    exchangeable, each difference is as likely to have either sign, so the test compares the observed mean
+    with the means of every sign pattern (scipy.stats.permutation_test, one sample, exact up to
+    EXACT_SIGN_FLIP_UNITS units, else SIGN_FLIP_RESAMPLES random patterns from `seed`). It assumes nothing
+    about the shape of the differences; with n units its smallest attainable p is `smallest_sign_flip_p(n)`
+    (0.25 with 3). 1.0 for fewer than two units or all differences zero.
+    """
+    d = np.asarray(diffs, dtype=float)
+    if d.ndim != 1:
+        raise ValueError(f"sign_flip_p: diffs must be one-dimensional, got shape {d.shape}")
+    if d.size < 2 or not np.any(d):
+        return 1.0  # one unit's sign says nothing: both signs are one pattern each, p = 1
+    exact = d.size <= EXACT_SIGN_FLIP_UNITS
+    res = _scipy_stats.permutation_test(
+        (d,), np.mean, permutation_type="samples", vectorized=True, alternative="two-sided",
+        n_resamples=np.inf if exact else SIGN_FLIP_RESAMPLES, rng=np.random.default_rng(seed),
+    )  # fmt: skip
+    return float(min(1.0, res.pvalue))
+
+
+def smallest_sign_flip_p(n: int) -> float:
+    """The smallest two-sided p the exact sign-flip test can give with `n` units: 2 / 2^n (1 for n <= 1)."""
+    return 1.0 if n <= 1 else 2.0 / 2**n
+
+
+def mean_interval(diffs: Sequence[float], confidence: float = 0.95) -> tuple[float, float]:
+    """Student's t interval for the mean of `diffs` (one value per unit), from scipy.stats.ttest_1samp;
+    (nan, nan) with fewer than two units or no spread (a t interval needs an estimate of the variance)."""
+    d = np.asarray(diffs, dtype=float)
+    if d.size < 2 or float(np.std(d)) == 0.0:
+        return math.nan, math.nan
+    ci = _scipy_stats.ttest_1samp(d, 0.0).confidence_interval(confidence)
+    return float(ci.low), float(ci.high)
+
+
+def holm(p_values: Sequence[float]) -> list[float]:
+    """Holm's step-down adjusted p-values of one family of tests (statsmodels.stats.multitest): rejecting
+    where the adjusted p < alpha keeps the chance of any false rejection in the family at most alpha."""
+    if not p_values:
+        return []
+    from statsmodels.stats.multitest import multipletests  # statsmodels is slow to import
+
+    return [float(p) for p in multipletests(list(p_values), method="holm")[1]]

@@ -1,14 +1,18 @@
+import itertools
 import json
 
+import numpy as np
 import pytest
+from scipy import stats
 
 from act_iace.evaluation.claims import check, main, orderings
 from act_iace.evaluation.runs import find_runs
-from act_iace.evaluation.stats import mcnemar_exact_p, paired_difference_interval
+from act_iace.evaluation.stats import holm, mcnemar_exact_p
 
 MODELS = ("act", "iace_single", "iace_split", "noiace_single", "noiace_split")
-STAGES = {"handover_can": ("grasp", "place"), "lift_board": ("grasp", "lift")}
-KIND = {"handover_can": "async", "lift_board": "sync"}
+STAGES = {"handover_can": ("grasp", "place"), "hit_hammer": ("grasp", "hit"), "lift_board": ("grasp", "lift"),
+          "open_lid": ("grasp", "open")}  # fmt: skip
+KIND = {"handover_can": "async", "hit_hammer": "async", "lift_board": "sync", "open_lid": "sync"}
 
 
 def _write(root, make_run, model, task, seed, outcomes, precision=None):
@@ -24,86 +28,157 @@ def _write(root, make_run, model, task, seed, outcomes, precision=None):
         (run / "run.json").write_text(json.dumps({**meta, "precision": precision}))
 
 
+def _k(k, n=10):
+    return [1] * k + [0] * (n - k)
+
+
 def _claim(claims, start):
     (c,) = [c for c in claims if c.text.startswith(start)]
     return c
 
 
-def test_a_claim_holds_only_when_every_comparison_does(tmp_path, make_run):
+def _brute_sign_flip(d):
+    d = np.asarray(d, float)
+    means = [np.mean(np.array(s) * d) for s in itertools.product((1, -1), repeat=len(d))]
+    return float(np.mean(np.abs(means) >= abs(d.mean()) - 1e-12))
+
+
+def test_a_comparison_is_over_training_runs_with_the_library_statistics(tmp_path, make_run):
     root = tmp_path / "cpu"
-    # handover_can: iace_split solves 20 of 20, every other model 5 of 20 (b = 15, c = 0: p = 6e-5)
+    # lift_board, 5 seeds: iace_single - act = +30, +10, -10, +40, +20 points over 10 episodes each
+    for seed, (ours, theirs) in enumerate([(8, 5), (6, 5), (4, 5), (9, 5), (7, 5)]):
+        _write(root, make_run, "iace_single", "lift_board", seed, _k(ours))
+        _write(root, make_run, "act", "lift_board", seed, _k(theirs))
+    claim = _claim(check(find_runs(root)), "lift_board: `iace_single` ahead of `act`")
+    (c,) = claim.comparisons
+    d = [0.3, 0.1, -0.1, 0.4, 0.2]
+    assert c.units == [f"lift_board s{s}" for s in range(5)] and c.unit_diffs == pytest.approx(d)
+    assert c.diff == pytest.approx(0.18)
+    assert c.p_value == pytest.approx(_brute_sign_flip(d))  # 4 of 32 sign patterns: 0.125
+    ci = stats.ttest_1samp(d, 0).confidence_interval()
+    assert (c.ci_low, c.ci_high) == pytest.approx((ci.low, ci.high))
+    assert c.min_p == pytest.approx(2 / 32)
+    # the episode-level test is kept, labelled: b = 3 + 1 + 4 + 2 (only iace_single), c = 1 (only act)
+    assert (c.pairs, c.b, c.c) == (50, 10, 1) and c.networks_p == pytest.approx(mcnemar_exact_p(10, 1))
+    # Holm within the claim set ("ahead of act": iace_single and iace_split; only iace_single is here)
+    assert c.p_holm == pytest.approx(c.p_value) and claim.verdict == "undecided"
+
+
+def test_holm_and_mcnemar_agree_with_the_libraries():
+    from statsmodels.stats.multitest import multipletests
+
+    p = [0.01, 0.04, 0.03, 0.2]
+    assert holm(p) == pytest.approx(multipletests(p, method="holm")[1])
+    for b, c in ((0, 0), (3, 7), (5, 5), (12, 1), (0, 9)):
+        n = b + c
+        expected = (
+            1.0 if n == 0 else min(1.0, 2 * sum(stats.binom.pmf(k, n, 0.5) for k in range(min(b, c) + 1)))
+        )
+        assert mcnemar_exact_p(b, c) == pytest.approx(expected)
+
+
+def test_large_seed_spread_leaves_undecided_what_episodes_would_call_decided(tmp_path, make_run):
+    root = tmp_path / "cpu"
+    # handover_can, 3 seeds of 50 episodes: iace_split - act = +60, -10, +50 (the seed moves both far more
+    # than 50 episodes vary); pooled over episodes that is b = 60, c = 0-ish and McNemar p ~ 1e-15
+    for seed, (ours, theirs) in enumerate([(40, 10), (10, 15), (45, 20)]):
+        _write(root, make_run, "iace_split", "handover_can", seed, _k(ours, 50))
+        _write(root, make_run, "act", "handover_can", seed, _k(theirs, 50))
+    claim = _claim(check(find_runs(root)), "handover_can: `iace_split` ahead of `act`")
+    (c,) = claim.comparisons
+    assert c.networks_p < 1e-10  # "these trained networks differ": yes
+    assert c.p_value == pytest.approx(0.5) and c.verdict == "undecided"  # "is iace_split better?": can't say
+    assert c.min_p == pytest.approx(0.25)
+
+
+def _kind_grid(root, make_run, ahead):
+    """Two async tasks x 4 seeds (8 runs): iace_split solves 9 of 10, the others 9 - ahead[rival]."""
+    for task in ("handover_can", "hit_hammer"):
+        for seed in range(4):
+            _write(root, make_run, "iace_split", task, seed, _k(9))
+            for rival in MODELS:
+                if rival != "iace_split":
+                    _write(root, make_run, rival, task, seed, _k(9 - ahead[rival] - seed % 2))
+
+
+def test_a_kind_claim_holds_only_when_every_comparison_holds_after_holm(tmp_path, make_run):
+    _kind_grid(tmp_path / "a", make_run, {"act": 4, "iace_single": 4, "noiace_single": 4, "noiace_split": 4})
+    claim = _claim(check(find_runs(tmp_path / "a")), "asynchronous tasks (hit_hammer, handover_can)")
+    assert len(claim.comparisons) == 4 and all(len(c.units) == 8 for c in claim.comparisons)
+    # every unit positive: p = 2/256 each, Holm over the four: 4 x 0.0078 = 0.031 < 0.05
+    assert all(c.p_value == pytest.approx(2 / 256) for c in claim.comparisons)
+    assert all(c.p_holm == pytest.approx(4 * 2 / 256) for c in claim.comparisons)
+    assert claim.verdict == "holds" and claim.family == "async"
+    # per task there are 4 runs: the task's own claim cannot decide
+    task = _claim(check(find_runs(tmp_path / "a")), "handover_can (async)")
+    assert task.verdict == "undecided" and all(c.min_p == pytest.approx(0.125) for c in task.comparisons)
+    # one rival level with iace_split on half the runs: that comparison is undecided, so is the claim
+    _kind_grid(tmp_path / "b", make_run, {"act": 4, "iace_single": 4, "noiace_single": 4, "noiace_split": 0})
+    claim = _claim(check(find_runs(tmp_path / "b")), "asynchronous tasks")
+    assert {c.rival: c.verdict for c in claim.comparisons}["noiace_split"] == "undecided"
+    assert claim.verdict == "undecided"
+
+
+def test_a_contradiction_needs_holm(tmp_path, make_run):
+    # 8 lift_board + open_lid runs; noiace_single ahead of iace_single on 7 of 8 units, behind on one:
+    # raw p = 4/256 = 0.0156, below 0.05 but not below 0.05 / 4 -> undecided, not contradicted
+    for task in ("lift_board", "open_lid"):
+        for seed in range(4):
+            for m in MODELS:
+                k = 5
+                if m == "noiace_single":
+                    k = 4 if (task, seed) == ("lift_board", 0) else 8
+                _write(tmp_path, make_run, m, task, seed, _k(k))
+    claim = _claim(check(find_runs(tmp_path)), "synchronous tasks")
+    comp = {c.rival: c for c in claim.comparisons}["noiace_single"]
+    assert comp.p_value == pytest.approx(_brute_sign_flip([-0.3] * 7 + [0.1]))
+    assert comp.p_value < 0.05 < comp.p_holm and comp.verdict == "undecided"
+    assert claim.verdict == "undecided"
+
+
+def test_missing_cells_make_a_claim_wait(tmp_path, make_run):
+    root = tmp_path / "cpu"
     for m in MODELS:
-        _write(root, make_run, m, "handover_can", 0, [1] * 20 if m == "iace_split" else [1] * 5 + [0] * 15)
-    claims = check(find_runs(root))
-    best = _claim(claims, "handover_can (async)")
-    assert best.verdict == "holds" and len(best.comparisons) == 4
-    assert all(c.verdict == "holds" and c.diff == pytest.approx(0.75) for c in best.comparisons)
-    assert best.comparisons[0].p_value == pytest.approx(mcnemar_exact_p(15, 0))
-    # one rival as good as iace_split: that comparison is undecided, so the claim is too
-    _write(root, make_run, "noiace_split", "handover_can", 1, [1] * 20)
-    _write(root, make_run, "iace_split", "handover_can", 1, [1] * 20)
-    for m in ("act", "iace_single", "noiace_single"):
-        _write(root, make_run, m, "handover_can", 1, [1] * 5 + [0] * 15)
-    best = _claim(check(find_runs(root)), "handover_can (async)")
-    rival = {c.rival: c for c in best.comparisons}["noiace_split"]
-    assert rival.seeds == [0, 1] and rival.seed_diffs == pytest.approx([0.75, 0.0])
-    assert rival.pairs == 40 and rival.b == 15 and rival.c == 0  # still decided pooled over both seeds
-    assert best.verdict == "holds"
-
-
-def test_contradiction_needs_the_bonferroni_level(tmp_path, make_run):
-    root = tmp_path / "cpu"
-    # lift_board, 4 comparisons: noiace_single beats iace_single with b = 0, c = 6 (p = 0.031, above
-    # 0.05 / 4) and then with c = 8 (p = 0.0078, below it)
-    base = [1] * 10 + [0] * 10
-    for c, verdict in ((6, "undecided"), (8, "contradicted")):
-        root = tmp_path / f"cpu{c}"
-        for m in MODELS[:3] + MODELS[4:]:
-            _write(root, make_run, m, "lift_board", 0, base)
-        _write(root, make_run, "noiace_single", "lift_board", 0, [1] * (10 + c) + [0] * (10 - c))
-        claim = _claim(check(find_runs(root)), "lift_board (sync)")
-        comp = {x.rival: x for x in claim.comparisons}["noiace_single"]
-        assert comp.verdict == "contradicted" and comp.p_value == pytest.approx(mcnemar_exact_p(0, c))
-        assert claim.verdict == verdict
-
-
-def test_missing_cells_make_a_claim_wait_and_pooled_claims_add_the_tasks(tmp_path, make_run):
-    root = tmp_path / "cpu"
-    lift = {"act": [1] * 4 + [0] * 6, "iace_single": [1] * 8 + [0] * 2, "noiace_single": [0] * 10}
-    hand = {"act": [0, 1] * 5, "iace_single": [1] * 10, "noiace_single": [1] * 10}
-    for m, out in lift.items():
-        _write(root, make_run, m, "lift_board", 0, out, precision="bf16")
-    for m, out in hand.items():
-        _write(root, make_run, m, "handover_can", 0, out, precision="fp32")
-    claims = check(find_runs(root))
-    assert _claim(claims, "handover_can (async)").verdict == "waits"
-    assert _claim(claims, "handover_can (async)").missing == [
-        "iace_split/handover_can s0",
-        "noiace_split/handover_can s0",
+        _write(root, make_run, m, "lift_board", 0, [1, 0] * 5)
+    _write(root, make_run, "iace_single", "lift_board", 1, [1, 0] * 5)
+    _write(root, make_run, "act", "lift_board", 1, [1, 0] * 5)
+    claim = _claim(check(find_runs(root)), "synchronous tasks (lift_board)")
+    assert claim.verdict == "waits" and len(claim.comparisons) == 4
+    assert claim.missing == [
+        "iace_split/lift_board s1",
+        "noiace_single/lift_board s1",
+        "noiace_split/lift_board s1",
     ]
-    pooled = _claim(claims, "handover_can + lift_board, pooled: `iace_single` ahead of `act`")
-    (c,) = pooled.comparisons
-    # lift_board: a = 4, b = 4, c = 0, d = 2; handover_can: a = 5, b = 5, c = 0, d = 0
-    assert (c.pairs, c.b, c.c) == (20, 9, 0) and c.diff == pytest.approx(0.45)
-    assert (c.ci_low, c.ci_high) == pytest.approx(paired_difference_interval(9, 9, 0, 2))
-    assert c.precision == "bf16; fp32" and not pooled.confounded
-    assert pooled.verdict == "holds" and pooled.missing == []
-    split = _claim(claims, "handover_can + lift_board, pooled: `iace_split` ahead of `act`")
-    assert split.verdict == "waits" and split.comparisons == []
+    assert {c.rival: c.units for c in claim.comparisons}["act"] == ["lift_board s0", "lift_board s1"]
+
+
+def test_a_pooled_claim_waits_for_a_seed_one_of_its_tasks_already_has(tmp_path, make_run):
+    root = tmp_path / "cpu"
+    for seed in (0, 1):  # lift_board has seeds 0-1 of both models, handover_can only seed 0
+        _write(root, make_run, "act", "lift_board", seed, [0] * 10)
+        _write(root, make_run, "iace_single", "lift_board", seed, [1] * 10)
+    _write(root, make_run, "act", "handover_can", 0, [0] * 10)
+    _write(root, make_run, "iace_single", "handover_can", 0, [1] * 10)
+    claims = check(find_runs(root))
+    pooled = _claim(claims, "2 tasks: `iace_single` ahead of `act`")
+    assert pooled.verdict == "waits"
+    assert pooled.missing == ["act/handover_can s1", "iace_single/handover_can s1"]
+    (c,) = pooled.comparisons  # what the cells so far say is still shown: 3 runs, 30 pairs
+    assert c.units == ["handover_can s0", "lift_board s0", "lift_board s1"] and (c.pairs, c.b) == (30, 30)
+    assert "handover_can s1" not in " ".join(_claim(claims, "asynchronous tasks").missing)
 
 
 def test_a_precision_confound_is_flagged(tmp_path, make_run):
-    root = tmp_path / "cpu"
-    _write(root, make_run, "act", "lift_board", 0, [0] * 10, precision="bf16")
-    _write(root, make_run, "iace_single", "lift_board", 0, [1] * 10, precision="fp32")
-    claim = _claim(check(find_runs(root)), "lift_board, pooled: `iace_single` ahead of `act`")
+    _write(tmp_path, make_run, "act", "lift_board", 0, [0] * 10, precision="bf16")
+    _write(tmp_path, make_run, "iace_single", "lift_board", 0, [1] * 10, precision="fp32")
+    claim = _claim(check(find_runs(tmp_path)), "lift_board: `iace_single` ahead of `act`")
     assert claim.confounded and claim.comparisons[0].precision == "fp32 vs bf16"
 
 
 def test_orderings_mark_ties(tmp_path, make_run, capsys):
     root = tmp_path / "cpu"
     for m, k in (("act", 3), ("iace_single", 7), ("noiace_single", 3)):
-        _write(root, make_run, m, "lift_board", 0, [1] * k + [0] * (10 - k))
+        _write(root, make_run, m, "lift_board", 0, _k(k))
     make_run(root, "noiace_split", "lift_board", 0, {"grasp": 10, "lift": 9}, episodes=10, kind="sync")
     make_run(root, "noiace_split", "lift_board", 0, {"grasp": 10, "lift": 1}, episodes=10, kind="sync",
              name="again")  # fmt: skip
@@ -140,118 +215,55 @@ def test_cli_without_sync_or_async_results_says_so(tmp_path, capsys):
     assert exit_.value.code == 2 and err.startswith("claims: error: results: no synchronous or asynchronous")
 
 
-def test_a_claim_waits_for_the_seeds_other_models_have(tmp_path, make_run):
-    root = tmp_path / "cpu"
-    for m in MODELS:
-        _write(root, make_run, m, "lift_board", 0, [1, 0] * 5)
-    _write(root, make_run, "iace_single", "lift_board", 1, [1, 0] * 5)
-    _write(root, make_run, "act", "lift_board", 1, [1, 0] * 5)
-    claim = _claim(check(find_runs(root)), "lift_board (sync)")
-    assert claim.verdict == "waits" and len(claim.comparisons) == 4
-    assert claim.missing == [
-        "iace_split/lift_board s1",
-        "noiace_single/lift_board s1",
-        "noiace_split/lift_board s1",
-    ]
-    assert {c.rival: c.seeds for c in claim.comparisons}["act"] == [0, 1]
-
-
-def test_a_pooled_claim_waits_for_a_seed_one_of_its_tasks_already_has(tmp_path, make_run):
-    root = tmp_path / "cpu"
-    for seed in (0, 1):  # lift_board has seeds 0-1 of both models, handover_can only seed 0
-        _write(root, make_run, "act", "lift_board", seed, [0] * 10)
-        _write(root, make_run, "iace_single", "lift_board", seed, [1] * 10)
-    _write(root, make_run, "act", "handover_can", 0, [0] * 10)
-    _write(root, make_run, "iace_single", "handover_can", 0, [1] * 10)
-    claims = check(find_runs(root))
-    pooled = _claim(claims, "handover_can + lift_board, pooled: `iace_single` ahead of `act`")
-    assert pooled.verdict == "waits"
-    assert pooled.missing == ["act/handover_can s1", "iace_single/handover_can s1"]
-    (c,) = pooled.comparisons  # what the cells so far say is still shown: 30 pairs, all for iace_single
-    assert (c.pairs, c.b, c.c) == (30, 30, 0)
-    # a task's own claim wants only the seeds of that task
-    assert "handover_can s1" not in " ".join(_claim(claims, "handover_can (async)").missing)
-
-
 def test_train_seeds_decide_on_the_seeds_every_cell_has(tmp_path, make_run, capsys):
-    root = tmp_path / "cpu"
-    for m in MODELS:  # seed 0 complete, iace_single clearly first
-        _write(root, make_run, m, "lift_board", 0, [1] * 10 if m == "iace_single" else [0] * 10)
-    _write(root, make_run, "act", "lift_board", 1, [1] * 10)  # seed 1 under way
+    for m in MODELS:  # seed 0 complete; seed 1 under way
+        _write(tmp_path, make_run, m, "lift_board", 0, [1] * 10 if m == "iace_single" else [0] * 10)
+    _write(tmp_path, make_run, "act", "lift_board", 1, [1] * 10)
 
-    def lift_board_claim(argv):
-        assert main([str(root), "--format", "json", *argv]) == 0
+    def sync_claim(argv):
+        assert main([str(tmp_path), "--format", "json", *argv]) == 0
         claims = json.loads(capsys.readouterr().out)["claims"]
-        (claim,) = [c for c in claims if c["text"].startswith("lift_board (")]
+        (claim,) = [c for c in claims if c["text"].startswith("synchronous tasks")]
         return claim
 
-    assert lift_board_claim([])["verdict"] == "waits"
-    first = lift_board_claim(["--train-seeds", "0"])
-    assert first["verdict"] == "holds" and {tuple(c["seeds"]) for c in first["comparisons"]} == {(0,)}
+    assert sync_claim([])["verdict"] == "waits"
+    first = sync_claim(["--train-seeds", "0"])  # one run per comparison: nothing can be decided
+    assert first["verdict"] == "undecided" and {tuple(c["units"]) for c in first["comparisons"]} == {
+        ("lift_board s0",)
+    }
 
 
 def test_cells_without_per_episode_outcomes_are_named(tmp_path, make_run):
-    root = tmp_path / "cpu"
     for m in MODELS[1:]:
-        _write(root, make_run, m, "lift_board", 0, [1, 0] * 5)
-    # results from before per-episode outcomes were kept: nothing to pair with
-    make_run(root, "act", "lift_board", 0, {"grasp": 10, "lift": 5}, episodes=10, kind="sync")
-    claim = _claim(check(find_runs(root)), "lift_board (sync)")
+        _write(tmp_path, make_run, m, "lift_board", 0, [1, 0] * 5)
+    make_run(tmp_path, "act", "lift_board", 0, {"grasp": 10, "lift": 5}, episodes=10, kind="sync")
+    claim = _claim(check(find_runs(tmp_path)), "synchronous tasks")
     assert claim.verdict == "waits" and len(claim.comparisons) == 3
     assert claim.missing == ["iace_single/lift_board paired with act"]
 
 
 def test_brief_format_is_a_row_per_claim_and_a_column_per_mode(tmp_path, make_run, capsys):
-    root = tmp_path / "cpu"
-    _write(root, make_run, "act", "lift_board", 0, [0] * 10, precision="bf16")
-    _write(root, make_run, "iace_single", "lift_board", 0, [1] * 10, precision="fp32")
-    assert main([str(root), "--format", "brief"]) == 0
+    for seed, (ours, theirs) in enumerate([(9, 2), (8, 5), (10, 1)]):
+        _write(tmp_path, make_run, "act", "lift_board", seed, _k(theirs))
+        _write(tmp_path, make_run, "iace_single", "lift_board", seed, _k(ours))
+    assert main([str(tmp_path), "--format", "brief"]) == 0
     out = capsys.readouterr().out.splitlines()
     assert out[0] == "| claim | primary |"
-    (row,) = [line for line in out if line.startswith("| lift_board, pooled: `iace_single` ahead of `act` |")]
-    p = f"{mcnemar_exact_p(10, 0):.2g}"
-    lo, hi = (f"{100 * x:+.1f}" for x in paired_difference_interval(0, 10, 0, 0))
-    assert row.endswith(f"| **holds**, confounded by precision: +100.0 [{lo}, {hi}] (p = {p}) |")
-    (sync,) = [line for line in out if line.startswith("| lift_board (sync)")]
-    assert (
-        "**waits** (for iace_split/lift_board s0, noiace_single/lift_board s0, noiace_split/lift_board s0)"
-        in sync
-    )
-    assert "+100 vs `act` (p = " in sync
-
-
-def test_brief_warns_when_the_training_seeds_disagree(tmp_path, make_run, capsys):
-    root = tmp_path / "cpu"
-    _write(root, make_run, "act", "lift_board", 0, [1] * 6 + [0] * 4)
-    _write(root, make_run, "iace_single", "lift_board", 0, [0] * 10)  # s0: -60
-    _write(root, make_run, "act", "lift_board", 1, [0] * 10)
-    _write(root, make_run, "iace_single", "lift_board", 1, [1] * 8 + [0] * 2)  # s1: +80
-    _write(root, make_run, "act", "handover_can", 0, [0] * 10)
-    _write(root, make_run, "iace_split", "handover_can", 0, [1] * 4 + [0] * 6)
-
-    def row(start):
-        assert main([str(root), "--format", "brief"]) == 0
-        (line,) = [x for x in capsys.readouterr().out.splitlines() if x.startswith(start)]
-        return line
-
-    # pooled over the seeds: b = 8 (s1), c = 6 (s0), none both, 6 neither -> +10 points, p = 0.79
-    p = f"{mcnemar_exact_p(8, 6):.2g}"
-    lo, hi = (f"{100 * x:+.1f}" for x in paired_difference_interval(0, 8, 6, 6))
-    split = f"(p = {p}; seeds split: s0 -60, s1 +80)"
-    pooled = row("| handover_can + lift_board, pooled: `iace_single` ahead of `act` |")
-    assert pooled.endswith(f": +10.0 [{lo}, {hi}] (lift_board alone) {split} |")
-    assert f"+10 vs `act` {split}" in row("| lift_board (sync): `iace_single` ahead of each")
-    assert "seeds split" not in row("| handover_can (async): `iace_split` ahead of each")  # one seed
+    (row,) = [line for line in out if line.startswith("| lift_board: `iace_single` ahead of `act` |")]
+    ci = stats.ttest_1samp([0.7, 0.3, 0.9], 0).confidence_interval()
+    interval = f"+63.3 [{100 * ci.low:+.1f}, {100 * ci.high:+.1f}]"
+    assert row.endswith(f"| **undecided** (cannot decide: 3 training runs reach p >= 0.25): {interval} over "
+                        "3 runs (p = 0.25, Holm 0.25) |")  # fmt: skip
+    (sync,) = [line for line in out if line.startswith("| synchronous tasks (lift_board)")]
+    assert "**waits** (for iace_split/lift_board s0,1,2, noiace_single/lift_board s0,1,2," in sync
+    assert "+63 vs `act` (Holm p = " in sync
 
 
 def test_a_contradiction_before_every_cell_is_in_says_which_are_still_out(tmp_path, make_run, capsys):
-    root = tmp_path / "cpu"
-    _write(root, make_run, "act", "lift_board", 0, [1] * 10)
-    _write(root, make_run, "iace_single", "lift_board", 0, [0] * 10)
-    assert main([str(root), "--format", "brief"]) == 0
-    (sync,) = [
-        line for line in capsys.readouterr().out.splitlines() if line.startswith("| lift_board (sync)")
-    ]
-    assert (
-        "**contradicted** (so far; waits for iace_split/lift_board s0, noiace_single/lift_board s0, " in sync
-    )
+    for task in ("lift_board", "open_lid"):
+        for seed in range(4):
+            _write(tmp_path, make_run, "act", task, seed, [1] * 10)
+            _write(tmp_path, make_run, "iace_single", task, seed, [0] * 10)
+    assert main([str(tmp_path), "--format", "brief"]) == 0
+    (sync,) = [x for x in capsys.readouterr().out.splitlines() if x.startswith("| synchronous tasks")]
+    assert "**contradicted** (so far; waits for iace_split/lift_board s0,1,2,3, " in sync

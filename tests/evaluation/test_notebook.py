@@ -54,6 +54,7 @@ def test_results_notebook_runs(tmp_path, monkeypatch, make_run, make_policy_run)
     # the claims, chunked only: lift_board has act alone, so its claim waits for the other four
     assert "| claim | chunked (25) |" in text
     assert (
-        "| lift_board (sync): `iace_single` ahead of each of the other four models | **waits** (for" in text
+        "| synchronous tasks (lift_board): `iace_single` ahead of each of the other four | **waits** (for"
+        in text
     )
     assert len(images) == 3  # the bar chart, the learning curves and the attention picture
