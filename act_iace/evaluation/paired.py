@@ -197,8 +197,9 @@ def to_markdown(report: PairedReport) -> str:
     lines = [
         f"**Do these trained networks differ from `{report.baseline}`'s?** (execution: "
         f"{'; '.join(report.executions) or '—'}, from {source}; whether the *architectures* differ is a "
-        "question about training runs: `act_iace.evaluation.claims`). Pairs: the same training seed and evaluation seed. Difference in percentage "
-        "points with Newcombe's 95% interval (method 10); p: exact two-sided McNemar test; b: episodes only "
+        "question about training runs: `act_iace.evaluation.claims`). Pairs: the same training seed and "
+        "evaluation seed. Difference in percentage points with Newcombe's 95% interval (method 10); p: "
+        "exact two-sided McNemar test; b: episodes only "
         f"the model solved, c: only `{report.baseline}` solved. Episodes are the unit: training-seed "
         "variance is not included"
         + ("; per seed: the difference on each training seed's pairs alone, the spread it leaves out. "

@@ -1,0 +1,155 @@
+"""The results in the paper's layout: a row per model, the asynchronous tasks then the synchronous ones,
+each kind's mean beside its tasks, one execution mode per table; and a figure with one dot per training
+seed, so that the spread the seed makes is seen at a glance.
+
+    python -m act_iace.evaluation.paper_table results/table [--mode chunk25] [--train-seeds 0]
+        [--figure docs/images/table_seeds.png]
+
+A cell is a task's final-stage success (%), the mean over the model's training seeds, with the lowest and
+highest seed in brackets when there are several: `58.7 (38-82)`. A kind's mean is the mean of the model's
+task means over the kind's tasks, given only when the model has every task of the kind that any model
+has (else `—`). The caption says which seeds and how many evaluation episodes each run played. Tasks
+that are neither synchronous nor asynchronous (the transfer_cube anchor) get their own block at the end.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from act_iace.evaluation.paired import index_results
+from act_iace.evaluation.runs import RunRecord, load_sources, parse_sources, parse_train_seeds
+from act_iace.evaluation.table import MISSING, MODEL_ORDER, TASK_ORDER, mode_title, ordered
+from act_iace.user_errors import UserError, run_main
+
+KIND_BLOCKS = (("async", "async mean"), ("sync", "sync mean"), ("anchor", None))
+
+
+@dataclass(frozen=True)
+class PaperTable:
+    mode: str | None
+    models: list[str]
+    blocks: list[tuple[str, list[str]]]  # (kind, tasks of that kind in the paper's order)
+    rates: dict[tuple[str, str], dict[int, float]]  # (model, task) -> {training seed: success rate}
+    episodes: list[int]  # distinct episode counts per run
+    seeds: list[int]
+
+
+def build(records: Sequence[RunRecord], mode: str | None) -> PaperTable:
+    problems: list[str] = []
+    results, _ = index_results(records, problems)
+    for p in problems:
+        print(f"warning: {p}", file=sys.stderr)
+    kind_of = {t: r.kind for (_, t), by_seed in results.items() for r in by_seed.values()}
+    rates = {key: {s: r.successes / r.episodes for s, r in by_seed.items() if r.episodes > 0}
+             for key, by_seed in results.items()}  # fmt: skip
+    tasks = ordered(list(kind_of), TASK_ORDER)
+    blocks = [(k, [t for t in tasks if kind_of[t] == k]) for k, _ in KIND_BLOCKS]
+    blocks = [(k, ts) for k, ts in blocks if ts]
+    episodes = sorted({r.episodes for by_seed in results.values() for r in by_seed.values()})
+    seeds = sorted({s for by_seed in results.values() for s in by_seed})
+    models = ordered([m for m, _ in results], MODEL_ORDER)
+    return PaperTable(mode, models, blocks, rates, episodes, seeds)
+
+
+def _mean(values: Sequence[float]) -> float:
+    return sum(values) / len(values)
+
+
+def _cell(per_seed: dict[int, float] | None) -> str:
+    if not per_seed:
+        return MISSING
+    vals = list(per_seed.values())
+    text = f"{100 * _mean(vals):.1f}"
+    return text if len(vals) == 1 else f"{text} ({100 * min(vals):.0f}-{100 * max(vals):.0f})"
+
+
+def to_markdown(t: PaperTable) -> str:
+    mean_title = dict(KIND_BLOCKS)
+    header, align = ["model"], ["---"]
+    for kind, tasks in t.blocks:
+        header += tasks + ([f"**{mean_title[kind]}**"] if mean_title[kind] else [])
+        align += ["---:"] * (len(tasks) + (1 if mean_title[kind] else 0))
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join(align) + "|"]
+    for m in t.models:
+        row = [f"`{m}`"]
+        for kind, tasks in t.blocks:
+            row += [_cell(t.rates.get((m, task))) for task in tasks]
+            if mean_title[kind]:
+                means = [_mean(list(t.rates[(m, task)].values())) for task in tasks if t.rates.get((m, task))]
+                row.append(f"**{100 * _mean(means):.1f}**" if len(means) == len(tasks) else MISSING)
+        lines.append("| " + " | ".join(row) + " |")
+    eps = (
+        "-".join(str(e) for e in (t.episodes[0], t.episodes[-1]))
+        if len(t.episodes) > 1
+        else str(t.episodes[0])
+    )
+    caption = (
+        f"{mode_title(t.mode)}: final-stage success (%), mean over training seeds "
+        f"{', '.join(map(str, t.seeds))} (lowest-highest seed in brackets) of {eps} evaluation episodes "
+        f"per run; a kind's mean over its tasks. {MISSING} = not there yet."
+    )
+    return "\n".join(lines) + "\n\n" + caption + "\n"
+
+
+def seed_dots(tables: Sequence[PaperTable], path: Path) -> None:
+    """One panel per task (rows: the tables' modes): each model's mean as a bar, each seed as a dot."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    tasks = [task for _, ts in tables[0].blocks for task in ts]
+    fig, axes = plt.subplots(len(tables), len(tasks), figsize=(1.9 * len(tasks), 2.4 * len(tables)),
+                             squeeze=False, sharey=True)  # fmt: skip
+    for row, t in zip(axes, tables):
+        for ax, task in zip(row, tasks):
+            for i, m in enumerate(t.models):
+                per_seed = t.rates.get((m, task), {})
+                if not per_seed:
+                    continue
+                vals = [100 * v for v in per_seed.values()]
+                ax.bar(i, _mean(vals), color=f"C{i}", alpha=0.35, width=0.7)
+                ax.scatter([i] * len(vals), vals, color=f"C{i}", s=12, zorder=3)
+            ax.set_title(f"{task}\n{mode_title(t.mode)}", fontsize=8)
+            ax.set_xticks(range(len(t.models)), t.models, rotation=70, ha="right", fontsize=6)
+            ax.set_ylim(0, 102)
+            ax.tick_params(axis="y", labelsize=7)
+        row[0].set_ylabel("success (%)", fontsize=8)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp.png")
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    tmp.replace(path)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m act_iace.evaluation.paper_table",
+                                 description=__doc__.splitlines()[0])  # fmt: skip
+    ap.add_argument("results", nargs="+", help="directories of run directories (LABEL=DIR for a variant)")
+    ap.add_argument("--mode", default=None, help="comma-separated modes, a table each (chunk25,ensemble)")
+    ap.add_argument("--train-seeds", default=None, help="only these training seeds, e.g. 0 or 0,1")
+    ap.add_argument("--figure", type=Path, default=None, help="also write the seed-dot figure (PNG) here")
+    args = ap.parse_args(argv)
+    train_seeds = parse_train_seeds(args.train_seeds)
+    modes: list[str | None] = [None] if args.mode is None else [m.strip() for m in args.mode.split(",")]
+    if args.mode is not None and not all(modes):
+        raise UserError(f"--mode {args.mode!r}: an empty mode")
+    tables = []
+    for mode in modes:
+        t = build(load_sources(parse_sources(args.results, mode), mode, train_seeds), mode)
+        if not t.rates:
+            raise UserError(f"results: no evaluated run in {', '.join(args.results)} for mode {mode}")
+        tables.append(t)
+    sys.stdout.write("\n".join(to_markdown(t) for t in tables))
+    if args.figure is not None:
+        seed_dots(tables, args.figure)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(run_main(main, "paper_table"))

@@ -1,0 +1,52 @@
+import pytest
+
+from act_iace.evaluation.paper_table import build, main
+from act_iace.evaluation.runs import find_runs
+
+KIND = {"hit_hammer": "async", "handover_can": "async", "lift_board": "sync", "transfer_cube": "anchor"}
+
+
+def _run(root, make_run, model, task, seed, k, n=10):
+    make_run(root, model, task, seed, {"grasp": n, "done": k}, episodes=n, kind=KIND[task])
+
+
+def test_the_paper_layout_groups_kinds_and_gives_their_means(tmp_path, make_run, capsys):
+    for seed, k in enumerate((2, 6)):
+        _run(tmp_path, make_run, "act", "handover_can", seed, k)  # 20, 60: mean 40
+    _run(tmp_path, make_run, "act", "hit_hammer", 0, 8)
+    _run(tmp_path, make_run, "act", "lift_board", 0, 5)
+    _run(tmp_path, make_run, "act", "transfer_cube", 0, 10)
+    _run(tmp_path, make_run, "iace_split", "handover_can", 0, 9)  # no hit_hammer: no async mean
+    t = build(find_runs(tmp_path), None)
+    assert t.blocks == [("async", ["hit_hammer", "handover_can"]), ("sync", ["lift_board"]),
+                        ("anchor", ["transfer_cube"])]  # fmt: skip
+    assert main([str(tmp_path)]) == 0
+    out = capsys.readouterr().out.splitlines()
+    head = "| model | hit_hammer | handover_can | **async mean** | lift_board | **sync mean** |"
+    assert out[0] == head + " transfer_cube |"
+    assert out[2] == "| `act` | 80.0 | 40.0 (20-60) | **60.0** | 50.0 | **50.0** | 100.0 |"
+    assert out[3] == "| `iace_split` | — | 90.0 | — | — | — | — |"
+    assert "mean over training seeds 0, 1" in out[5]
+
+
+def test_the_figure_is_written(tmp_path, make_run, capsys):
+    for seed, k in enumerate((2, 6, 9)):
+        _run(tmp_path / "r", make_run, "act", "handover_can", seed, k)
+        _run(tmp_path / "r", make_run, "iace_split", "handover_can", seed, 10 - k)
+    png = tmp_path / "fig" / "seeds.png"
+    assert main([str(tmp_path / "r"), "--figure", str(png)]) == 0
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 5000
+    assert not list(png.parent.glob("*.tmp*"))
+
+
+def test_no_results_is_one_line_and_exit_2(tmp_path, capsys):
+    from act_iace.user_errors import run_main
+
+    argv = [str(tmp_path)]
+    with pytest.raises(SystemExit) as exit_:
+        run_main(lambda: main(argv), "paper_table", argv=argv)
+    err = capsys.readouterr().err
+    assert (
+        exit_.value.code == 2
+        and err == f"paper_table: error: results: no evaluated run in {tmp_path} for mode None\n"
+    )
