@@ -1,6 +1,7 @@
 """``python -m act_iace.data {inspect,validate} PATH``: describe or check ALOHA HDF5 episodes.
 
 ``validate`` decodes every frame; it exits 0 with a one-line summary, or 2 with the error line on stderr.
+``export-lerobot SRC OUT`` writes SRC's episodes as a LeRobot v3.0 dataset (`lerobot_export.py`).
 """
 
 from __future__ import annotations
@@ -10,6 +11,7 @@ import json
 import sys
 
 from act_iace.data.errors import EpisodeFormatError
+from act_iace.data.lerobot_cli import add_export_parser, run_export
 from act_iace.data.summary import format_summary, summarize
 
 
@@ -23,8 +25,11 @@ def main(argv: list[str] | None = None) -> int:
         p.add_argument("--state-dim", type=int, default=14, help="expected state dimension (0: any)")
         if name == "inspect":
             p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    add_export_parser(sub)
     args = parser.parse_args(argv)
     state_dim = args.state_dim or None
+    if args.command == "export-lerobot":
+        return run_export(args)
     try:
         summary = summarize(args.path, args.cameras, state_dim, decode=args.command == "validate")
     except EpisodeFormatError as err:

@@ -8,6 +8,7 @@ With ``with_images=False`` there is no ``images`` key (a feature-cache run looks
 from __future__ import annotations
 
 from collections.abc import Sequence
+from functools import partial
 from pathlib import Path
 from typing import NamedTuple
 
@@ -16,9 +17,11 @@ import numpy as np
 import torch
 from torch.utils.data import Dataset
 
+from act_iace.data import lerobot_cache
 from act_iace.data.aloha import STATE_DIM
 from act_iace.data.cache import DEFAULT_MEMORY_BUDGET, EpisodeCache
 from act_iace.data.episode import list_episodes, no_episodes_error
+from act_iace.data.lerobot_format import LeRobotSource, is_lerobot_root
 from act_iace.data.normalize import NormStats
 from act_iace.data.split import Split
 
@@ -126,7 +129,9 @@ def build_datasets(
     Save ``bundle.norm_stats`` and ``bundle.split`` with the run (``norm_stats.json``, ``split.json``).
     ``with_images=False``: samples carry no ``images`` (the frames stay in ``bundle.cache.images``).
     """
-    paths = list_episodes(data_dir)
+    # a LeRobot dataset root (meta/info.json; docs/data.md, "LeRobot datasets") or a directory of HDF5 files
+    lerobot = LeRobotSource(data_dir) if is_lerobot_root(data_dir) else None
+    paths = list_episodes(data_dir) if lerobot is None else lerobot_cache.episode_paths(lerobot)
     if max_episodes is not None:
         paths = paths[: int(max_episodes)]
     if not paths:
@@ -136,9 +141,8 @@ def build_datasets(
         split = Split.make(names, val_fraction, seed)
     else:
         split.check_files(names)
-    cache = EpisodeCache.build(
-        paths, cameras, image_size, stride, state_dim, memory_budget_bytes, cache_dir, workers
-    )
+    build = EpisodeCache.build if lerobot is None else partial(lerobot_cache.build_lerobot_cache, lerobot)
+    cache = build(paths, cameras, image_size, stride, state_dim, memory_budget_bytes, cache_dir, workers)
     stats = NormStats.compute(cache.qpos_of(split.train), cache.action_of(split.train), std_min)
     train = ChunkDataset(cache, split.train, chunk_size, with_images)
     val = ChunkDataset(cache, split.val, chunk_size, with_images)
