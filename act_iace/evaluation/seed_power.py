@@ -24,7 +24,8 @@ Three tables, per execution mode:
   differences do not inflate it), and the number of units (training runs per model, summed over the tasks
   of a claim) that Student's t test over the units needs to find `diff` points with the given power, at
   alpha and at alpha / 4 (Holm's first step for a claim of four comparisons; statsmodels' TTestPower).
-  Divided by the tasks of a kind (4) or of all eight, that is the training seeds per cell.
+  Divided by the tasks of a kind (4) or of all eight, that is the training seeds per cell; beside it, the
+  smallest difference that 3 seeds per cell (12 units for a kind, 24 over all eight) find.
 """
 
 from __future__ import annotations
@@ -85,6 +86,8 @@ class RunsNeeded:
     diff: float  # the difference to find (fraction)
     units: dict[str, int | None]  # "alpha" / "alpha/4" -> units needed (None: beyond 10000)
     seeds_per_cell: dict[str, dict[str, int | None]]  # alpha label -> scope -> seeds per cell
+    # alpha label -> scope -> the smallest difference (fraction) 3 seeds per cell find with that power
+    detectable_3_seeds: dict[str, dict[str, float]]
 
 
 def spread(records: Sequence[RunRecord]) -> tuple[list[SpreadRow], list[TaskSpread]]:
@@ -194,7 +197,14 @@ def runs_needed(sd: float, groups: int, df: int, diff: float, power: float, alph
         label: {scope: None if n is None else math.ceil(n / k) for scope, k in TASKS_PER_SCOPE.items()}
         for label, n in units.items()
     }
-    return RunsNeeded(sd, groups, df, diff, units, per_cell)
+    detectable = {
+        label: {
+            scope: sd * float(np.squeeze(TTestPower().solve_power(nobs=3 * k, alpha=level, power=power)))
+            for scope, k in TASKS_PER_SCOPE.items()
+        }
+        for label, level in (("alpha", alpha), ("alpha/4", alpha / 4))
+    }
+    return RunsNeeded(sd, groups, df, diff, units, per_cell, detectable)
 
 
 def _g(x: float) -> str:
@@ -230,12 +240,14 @@ def to_markdown(mode: str | None, rows: list[SpreadRow], tasks: list[TaskSpread]
             f"{100 * power:.0f}% power "
             f"(Student's t over units), a comparison needs {n['alpha'] or '> 10000'} units at "
             f"alpha = {alpha} and {n['alpha/4'] or '> 10000'} at alpha / 4:", "",
-            "| level | units | seeds per cell, " + " | seeds per cell, ".join(TASKS_PER_SCOPE) + " |",
-            "|---|---:|" + "---:|" * len(TASKS_PER_SCOPE)]  # fmt: skip
+            "| level | units | seeds per cell, " + " | seeds per cell, ".join(TASKS_PER_SCOPE)
+            + " | " + " | ".join(f"3 seeds find (points), {s}" for s in TASKS_PER_SCOPE) + " |",
+            "|---|---:|" + "---:|" * 2 * len(TASKS_PER_SCOPE)]  # fmt: skip
     for label, units in n.items():
-        cells = need.seeds_per_cell[label]
+        cells, found = need.seeds_per_cell[label], need.detectable_3_seeds[label]
         out.append(f"| {label} | {units or '> 10000'} | "
-                   + " | ".join(str(cells[s] or "—") for s in TASKS_PER_SCOPE) + " |")  # fmt: skip
+                   + " | ".join(str(cells[s] or "—") for s in TASKS_PER_SCOPE) + " | "
+                   + " | ".join(f"{100 * found[s]:.1f}" for s in TASKS_PER_SCOPE) + " |")  # fmt: skip
     return "\n".join(out) + "\n"
 
 

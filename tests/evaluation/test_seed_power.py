@@ -53,6 +53,8 @@ def test_runs_needed_is_statsmodels_t_power(tmp_path, make_run):
     assert need.units["alpha"] == int(np.ceil(n)) == 34
     assert need.units["alpha/4"] > need.units["alpha"]
     assert need.seeds_per_cell["alpha"] == {"a kind (4 tasks)": 9, "all 8 tasks": 5}
+    kind = 0.2 * TTestPower().solve_power(nobs=12, alpha=0.05, power=0.8)
+    assert need.detectable_3_seeds["alpha"]["a kind (4 tasks)"] == pytest.approx(kind)
     # the achieved power at that many units is at least the power asked for (and one fewer falls short)
     assert TTestPower().power(0.5, 34, 0.05) >= 0.8 > TTestPower().power(0.5, 33, 0.05)
 
