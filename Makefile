@@ -10,7 +10,8 @@ PYTEST_ARGS ?=
 # physics and subprocesses, so one per core (TEST_WORKERS=0: serial, in this process)
 TEST_WORKERS ?= 2
 
-.PHONY: setup system-deps venv test test-slow test-all lint format bench demo gpu-check gpu-check-dry clean
+.PHONY: setup system-deps venv test test-slow test-all lint format bench demo gpu-check gpu-check-dry clean \
+	lerobot-env test-lerobot race-lerobot-smoke
 
 setup: system-deps venv  ## fresh machine: rendering libraries, .venv, project installed editable with dev extras
 
@@ -61,6 +62,37 @@ gpu-check: venv  ## on one CUDA device, <= 8 min: cuda tests, paper-config bench
 
 gpu-check-dry: venv  ## the same plan at toy sizes on the CPU (CI runs it through tests/experiments/test_gpu_check.py)
 	OMP_NUM_THREADS=2 $(PY) experiments/gpu_check.py --dry $(GPU_CHECK_ARGS)
+
+# lerobot itself lives in its own venv: it pins torch 2.10 (a CUDA build from PyPI, a few GB) and its own
+# versions of other packages; the default setup reads and writes LeRobot datasets without it
+LEROBOT_VENV ?= .venv-lerobot
+LEROBOT_PY := $(LEROBOT_VENV)/bin/python
+# test-lerobot writes its check record here when set (e.g. results/lerobot/interop_check.json)
+LEROBOT_RECORD ?=
+
+# lerobot decodes video with torchcodec, which loads the system's FFmpeg libraries (Debian 12: FFmpeg 5)
+LEROBOT_PKGS := libavutil57 libavcodec59 libavformat59 libavdevice59 libavfilter8 libswscale6 libswresample4
+
+lerobot-env: system-deps $(LEROBOT_VENV)/.installed  ## .venv-lerobot: lerobot[aloha]==0.4.4 + this project (editable)
+	@missing=""; for p in $(LEROBOT_PKGS); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -n "$$missing" ]; then \
+	  echo "installing FFmpeg libraries for torchcodec:$$missing"; \
+	  SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq $$missing; \
+	fi
+
+$(LEROBOT_VENV)/.installed: pyproject.toml
+	test -x $(LEROBOT_PY) || python3 -m venv $(LEROBOT_VENV)
+	$(LEROBOT_PY) -m pip install -q --upgrade pip setuptools wheel
+	$(LEROBOT_PY) -m pip install -q -e '.[dev,lerobot]'
+	touch $@
+
+test-lerobot: lerobot-env  ## the tests marked lerobot (datasets through lerobot's own LeRobotDataset), in .venv-lerobot
+	OMP_NUM_THREADS=1 ACT_IACE_LEROBOT_RECORD=$(LEROBOT_RECORD) $(LEROBOT_PY) -m pytest -q -m lerobot \
+	  tests/data $(PYTEST_ARGS)
+
+race-lerobot-smoke: lerobot-env  ## experiments/race_lerobot.py at toy size (minutes); the full race: docs/data.md
+	OMP_NUM_THREADS=2 $(LEROBOT_PY) experiments/race_lerobot.py --smoke
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache
