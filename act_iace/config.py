@@ -1,6 +1,6 @@
 """Typed, validated task, training and optimizer configuration (`task:`, `train:`, `model.optim:` of `conf/`).
 
-Entry points turn the composed Hydra config into these objects once (STYLE rule 1); nothing below them
+Entry points turn the composed Hydra config into these objects once (CONTRIBUTING.md §3); nothing below them
 reads Hydra. `from_dict` helpers accept plain dicts (e.g. `OmegaConf.to_container(cfg, resolve=True)`)
 and refuse unknown or missing keys with one line naming the section and key. `register_configs` stores
 these dataclasses (and `ModelConfig`) in Hydra's ConfigStore as the schemas of the config groups, so a

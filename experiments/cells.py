@@ -2,7 +2,7 @@
 
 Each cell has a fixed run directory ``<outputs>/<model>_<task>_s<seed>`` so that a rerun finds it without
 guessing. The steps run the repository's own entry points (``record.py``, ``train.py``, ``eval.py``) as
-subprocesses, which is why this lives in `experiments/` and not in the library (STYLE rule 12).
+subprocesses, which is why this lives in `experiments/` and not in the library (CONTRIBUTING.md §1).
 
 Two kinds of cell:
 
