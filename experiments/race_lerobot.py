@@ -1,0 +1,340 @@
+"""Race: this project's `act` against LeRobot's ACT (`lerobot.policies.act`), same demos, CPU, env.
+
+Run in .venv-lerobot (`make lerobot-env`), which holds lerobot and this project, so both train under one
+torch on one CPU:
+
+    .venv-lerobot/bin/python experiments/race_lerobot.py            # the race (~1 h of both cores, and more)
+    .venv-lerobot/bin/python experiments/race_lerobot.py --smoke    # the same steps at toy size (minutes)
+
+Steps: record the transfer_cube demos if missing (record.py, resumable); export them with
+``export-lerobot`` at 25 fps (stride 2, the rule of act_iace/data/downsample.py) and 72x96 frames; train
+ours with ``train=cpu`` and lerobot's ACT with the same settings where its config has them (hidden 256,
+feedforward 1024, 4 encoder / 1 decoder layers, chunk 50, batch 8, 3400 steps, lr 1e-4 for both parts,
+kl weight 10, no pretrained weights; lerobot keeps its ResNet18 with frozen BatchNorm to layer4 and a
+constant lr, where `cpu` trains a GroupNorm ResNet18 cut after layer3 on a cosine schedule); then roll
+both out in our sim (act_iace/evaluation/rollout.py's `run_episode`) from seed 100000, chunked (a new
+chunk every 25 steps) and with temporal ensembling (k = 0.01), both through act_iace.policy's executor.
+Writes ``<out>/race.json``: success [95 % Wilson], s/step of training, inference ms/step, peak RSS.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import re
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+CAMS = ["cam_high", "cam_left_wrist", "cam_right_wrist"]
+os.environ.setdefault("MUJOCO_GL", "egl")
+os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
+
+
+class LeRobotPolicyAdapter:
+    """A trained lerobot policy behind the interface `run_episode` drives: ``reset()`` and
+    ``select_action({"qpos": (1, D), "images": (1, N, 3, H, W) uint8}) -> (D,)``, in raw joint units.
+
+    lerobot's own pre/post-processors (saved beside its weights) normalise and unnormalise; execution
+    (chunked or temporally ensembled) is act_iace.policy's, the same code that runs our policies.
+    """
+
+    def __init__(self, pretrained: Path, cameras: list[str], mode: str, k: float, chunk_steps: int | None):
+        from lerobot.policies.act.modeling_act import ACTPolicy
+        from lerobot.policies.factory import make_pre_post_processors
+
+        from act_iace.policy import ExecutionConfig, TemporalEnsembler
+
+        self.policy = ACTPolicy.from_pretrained(str(pretrained)).eval()
+        self.pre, self.post = make_pre_post_processors(self.policy.config, pretrained_path=str(pretrained))
+        self.cameras, self.chunk_size = cameras, int(self.policy.config.chunk_size)
+        self.execution = ExecutionConfig(mode=mode, k=k, n_steps=chunk_steps)
+        dim = int(self.policy.config.output_features["action"].shape[0])
+        self.ensembler = TemporalEnsembler(self.chunk_size, dim, k)
+        self.reset()
+
+    def reset(self) -> None:
+        self.policy.reset()
+        self.ensembler.reset()
+        self._step, self._chunk = 0, None
+
+    def predict_chunk(self, obs: dict[str, Any]) -> Any:
+        """(K, D) raw actions for one observation."""
+        import torch
+
+        images = torch.as_tensor(obs["images"]).float() / 255.0  # (1, N, 3, H, W)
+        batch = {"observation.state": torch.as_tensor(obs["qpos"]).float(), "task": [""]}
+        batch |= {f"observation.images.{c}": images[:, i] for i, c in enumerate(self.cameras)}
+        with torch.inference_mode():
+            chunk = self.policy.predict_action_chunk(self.pre(batch))  # (1, K, D) normalised
+            return self.post(chunk)[0]
+
+    def select_action(self, obs: dict[str, Any]) -> np.ndarray:
+        ex = self.execution
+        n = 1 if ex.mode == "ensemble" else min(ex.n_steps or self.chunk_size, self.chunk_size)
+        if self._step % n == 0:
+            self._chunk = self.predict_chunk(obs)
+        if ex.mode == "ensemble":
+            self.ensembler.add(self._chunk)
+            action = self.ensembler.pop()
+        else:
+            action = self._chunk[self._step % n]
+        self._step += 1
+        return action.float().cpu().numpy()
+
+
+def measured(cmd: list[str], log: Path) -> dict[str, Any]:
+    """Run ``cmd`` (stdout+stderr to ``log``); its wall time and peak RSS (the child's own, wait4)."""
+    print("$", " ".join(map(str, cmd)), flush=True)
+    start = time.perf_counter()
+    with open(log, "w") as out:
+        proc = subprocess.Popen([str(c) for c in cmd], cwd=REPO, stdout=out, stderr=subprocess.STDOUT)
+        _, status, usage = os.wait4(proc.pid, 0)
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    if proc.returncode != 0:
+        sys.exit(f"race_lerobot: step failed ({proc.returncode}); its log: {log}\n{log.read_text()[-3000:]}")
+    return {"wall_s": round(time.perf_counter() - start, 2), "peak_rss_mb": round(usage.ru_maxrss / 1024, 1)}
+
+
+def evaluate(policy: Any, spec: Any, seeds: list[int], mode: str, max_steps: int | None) -> dict[str, Any]:
+    from act_iace.evaluation.rollout import EvalSettings, make_env, run_episode
+    from act_iace.evaluation.stats import wilson_interval
+
+    settings = EvalSettings(
+        episodes=len(seeds),
+        mode=mode,
+        chunk_steps=25 if mode == "chunk" else None,
+        max_steps=max_steps,
+        videos=0,
+        workers=1,
+    )
+    env = make_env(spec)
+    try:
+        episodes = [run_episode(policy, env, s, spec, settings, None) for s in seeds]
+    finally:
+        getattr(env, "close", lambda: None)()
+    wins = sum(e["success"] for e in episodes)
+    lo, hi = wilson_interval(wins, len(episodes))
+    latency = [x for e in episodes for x in e["latency_ms"]]
+    return {
+        "success": wins,
+        "episodes": len(episodes),
+        "success_pct": round(100 * wins / len(episodes), 1),
+        "wilson95_pct": [round(100 * lo, 1), round(100 * hi, 1)],
+        "seeds": [seeds[0], seeds[-1]],
+        "inference_ms_per_step_median": round(float(np.median(latency)), 2),
+        "inference_ms_per_step_mean": round(float(np.mean(latency)), 2),  # chunked: a query every 25 steps
+        "stages": {k: sum(e["stages"][k] for e in episodes) for k in episodes[0]["stages"]},
+    }
+
+
+def plan(args: argparse.Namespace) -> dict[str, Any]:
+    """Sizes of the race (the cpu recipe) or of the smoke test (toy sizes, seconds per step)."""
+    if args.smoke:
+        return {
+            "demos": 2,
+            "record_size": [48, 64],
+            "size": [24, 32],
+            "steps": 3,
+            "episodes": 1,
+            "max_steps": 4,
+            "ours": ["train=smoke", "train.max_steps=3", "train.val_fraction=0.5"],
+            "theirs": [
+                "--policy.dim_model=32",
+                "--policy.dim_feedforward=64",
+                "--policy.n_heads=2",
+                "--policy.n_encoder_layers=1",
+                "--policy.n_vae_encoder_layers=1",
+                "--policy.chunk_size=8",
+                "--policy.n_action_steps=8",
+                "--batch_size=2",
+            ],
+        }
+    return {
+        "demos": args.demos,
+        "record_size": [480, 640],
+        "size": [72, 96],
+        "steps": args.steps,
+        "episodes": args.episodes,
+        "max_steps": None,
+        "ours": ["train=cpu", f"train.max_steps={args.steps}"],
+        "theirs": [
+            "--policy.dim_model=256",
+            "--policy.dim_feedforward=1024",
+            "--policy.n_heads=8",
+            "--policy.n_encoder_layers=4",
+            "--policy.n_vae_encoder_layers=4",
+            "--policy.chunk_size=50",
+            "--policy.n_action_steps=50",
+            "--batch_size=8",
+        ],
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument(
+        "--smoke", action="store_true", help="toy sizes: 2 demos, 3 steps, 1 short episode per mode"
+    )
+    p.add_argument("--out", type=Path, default=None, help="default outputs/race_lerobot[_smoke]")
+    p.add_argument("--data", type=Path, default=None, help="transfer_cube demos (default data/transfer_cube)")
+    p.add_argument("--demos", type=int, default=50)
+    p.add_argument("--steps", type=int, default=3400)
+    p.add_argument("--episodes", type=int, default=50, help="evaluation episodes per implementation and mode")
+    args = p.parse_args(argv)
+    cfg = plan(args)
+    out = (args.out or REPO / "outputs" / ("race_lerobot_smoke" if args.smoke else "race_lerobot")).resolve()
+    data = (args.data or (out / "demos" if args.smoke else REPO / "data" / "transfer_cube")).resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    py, (h, w), steps = sys.executable, cfg["size"], cfg["steps"]
+    cams = f"[{','.join(CAMS)}]"
+    rh, rw = cfg["record_size"]
+    measured(
+        [
+            py,
+            "record.py",
+            "task=transfer_cube",
+            f"num_episodes={cfg['demos']}",
+            f"out_dir={data}",
+            f"render_size=[{rh},{rw}]",
+        ],
+        out / "record.log",
+    )
+    dataset = out / "lerobot_dataset"
+    measured(
+        [
+            py,
+            "-m",
+            "act_iace.data",
+            "export-lerobot",
+            data,
+            dataset,
+            "--cameras",
+            *CAMS,
+            "--image-size",
+            h,
+            w,
+            "--stride",
+            2,
+            "--force",
+        ],
+        out / "export.log",
+    )
+    ours_dir, theirs_dir = out / "ours", out / "lerobot"
+    ours = measured(
+        [
+            py,
+            "train.py",
+            "model=act",
+            "task=transfer_cube",
+            f"task.dataset_dir={data}",
+            "seed=0",
+            f"task.cameras={cams}",
+            f"task.image_size=[{h},{w}]",
+            *cfg["ours"],
+            "train.device=cpu",
+            f"hydra.run.dir={ours_dir}",
+        ],
+        out / "train_ours.log",
+    )
+    run = json.loads((ours_dir / "run.json").read_text())
+    ours |= {
+        "steps": run["step"],
+        "train_wall_s": run["train_wall_s"],
+        "s_per_step": round(run["train_wall_s"] / run["step"], 4),
+        "precision": run.get("precision"),
+    }
+    if theirs_dir.exists():  # lerobot refuses an existing output_dir without --resume
+        import shutil
+
+        shutil.rmtree(theirs_dir)
+    theirs = measured(
+        [
+            py,
+            "-m",
+            "lerobot.scripts.lerobot_train",
+            "--dataset.repo_id=local/transfer_cube",
+            f"--dataset.root={dataset}",
+            "--policy.type=act",
+            "--policy.device=cpu",
+            "--policy.push_to_hub=false",
+            "--policy.pretrained_backbone_weights=null",
+            "--policy.n_decoder_layers=1",
+            "--policy.latent_dim=32",
+            "--policy.kl_weight=10",
+            "--policy.optimizer_lr=1e-4",
+            "--policy.optimizer_lr_backbone=1e-4",
+            *cfg["theirs"],
+            f"--steps={steps}",
+            f"--save_freq={steps}",
+            f"--log_freq={max(1, steps // 20)}",
+            "--num_workers=0",
+            "--seed=0",
+            "--wandb.enable=false",
+            f"--output_dir={theirs_dir}",
+        ],
+        out / "train_lerobot.log",
+    )
+    log = (out / "train_lerobot.log").read_text()
+    updt = [float(x) for x in re.findall(r"updt_s:([0-9.]+)", log)]
+    data_s = [float(x) for x in re.findall(r"data_s:([0-9.]+)", log)]
+    theirs |= {
+        "steps": steps,
+        "s_per_step_update_logged": round(float(np.mean(updt)), 4) if updt else None,
+        "s_per_step_data_logged": round(float(np.mean(data_s)), 4) if data_s else None,
+        "s_per_step_wall": round(theirs["wall_s"] / steps, 4),
+    }
+    ours["s_per_step_wall"] = round(ours["wall_s"] / max(1, ours["steps"]), 4)
+    import torch
+
+    from act_iace.data.aloha import EVAL_SEED_START
+    from act_iace.policy import ExecutionConfig, Policy
+
+    torch.set_num_threads(2)
+    seeds = list(range(EVAL_SEED_START, EVAL_SEED_START + cfg["episodes"]))
+    pretrained = theirs_dir / "checkpoints" / "last" / "pretrained_model"
+    results: dict[str, Any] = {"ours": {"train": ours, "eval": {}}, "lerobot": {"train": theirs, "eval": {}}}
+    for mode, label in (("chunk", "chunk25"), ("ensemble", "ensemble")):
+        ex = ExecutionConfig(mode=mode, k=0.01, n_steps=25 if mode == "chunk" else None)
+        mine = Policy.load(ours_dir / "checkpoints" / "last", map_location="cpu", execution=ex).eval()
+        spec = mine.observation  # both see frames made as the training frames were (render, JPEG, resize)
+        results["ours"]["eval"][label] = evaluate(mine, spec, seeds, mode, cfg["max_steps"])
+        adapter = LeRobotPolicyAdapter(pretrained, CAMS, mode, 0.01, 25 if mode == "chunk" else None)
+        results["lerobot"]["eval"][label] = evaluate(adapter, spec, seeds, mode, cfg["max_steps"])
+        print(label, {k: v["eval"][label]["success_pct"] for k, v in results.items()}, flush=True)
+    import lerobot
+
+    results["setup"] = {
+        "smoke": args.smoke,
+        "task": "transfer_cube",
+        "demos": cfg["demos"],
+        "cameras": CAMS,
+        "image_size": [h, w],
+        "dataset_fps": 25,
+        "train_steps": steps,
+        "eval_seed_start": EVAL_SEED_START,
+        "torch": torch.__version__,
+        "lerobot": lerobot.__version__,
+        "cpu": platform.processor() or platform.machine(),
+        "cores": os.cpu_count(),
+        "train_ours_args": cfg["ours"],
+        "train_lerobot_args": cfg["theirs"],
+    }
+    from act_iace.atomic import atomic_write_json
+
+    atomic_write_json(out / "race.json", results)
+    print(f"race_lerobot: wrote {out / 'race.json'}")
+    return 0
+
+
+if __name__ == "__main__":
+    from act_iace.user_errors import run_main
+
+    sys.exit(run_main(main, "race_lerobot.py"))
