@@ -9,6 +9,7 @@ import numpy as np
 
 from act_iace.data.cache import DEFAULT_MEMORY_BUDGET
 from act_iace.data.dataset import ChunkDataset, build_datasets
+from act_iace.data.lerobot_format import is_lerobot_root
 from act_iace.data.normalize import NormStats
 from act_iace.data.observation import ObservationSpec
 from act_iace.data.split import Split
@@ -32,12 +33,12 @@ class TrainData:
 
 
 def require_recorded(dataset_dir: str | Path, task: str) -> None:
-    """A missing or HDF5-less dataset directory: say which command records it (the data layer explains
-    what is wrong with files that are there)."""
+    """A missing dataset directory, or one with neither HDF5 episodes nor a LeRobot dataset: say which
+    command records it (the data layer explains what is wrong with files that are there)."""
     directory = Path(dataset_dir)
-    if directory.is_dir() and any(directory.glob("*.hdf5")):
+    if directory.is_dir() and (any(directory.glob("*.hdf5")) or is_lerobot_root(directory)):
         return
-    state = "no .hdf5 files in it" if directory.is_dir() else "no such directory"
+    state = "no .hdf5 files nor a LeRobot meta/info.json" if directory.is_dir() else "no such directory"
     out = "" if directory == Path("data") / task else f" out_dir={directory}"
     raise UserError(
         f"task.dataset_dir {directory}: {state}; record the demonstrations first: "
