@@ -89,3 +89,34 @@ def test_newcombe_paired_interval_edges():
         paired_difference_interval(0, 0, 0, 0)
     with pytest.raises(ValueError, match=">= 0"):
         mcnemar_exact_p(-1, 2)
+
+
+@pytest.mark.parametrize("s, n", [(0, 10), (3, 10), (10, 10), (37, 50), (1, 100)])
+def test_wilson_agrees_with_statsmodels(s, n):
+    from statsmodels.stats.proportion import proportion_confint
+
+    from act_iace.evaluation.stats import wilson_interval
+
+    assert wilson_interval(s, n) == pytest.approx(proportion_confint(s, n, method="wilson"), abs=1e-12)
+
+
+def test_sign_flip_exact_and_drawn():
+    import itertools
+
+    import numpy as np
+
+    from act_iace.evaluation.stats import EXACT_SIGN_FLIP_UNITS, sign_flip_p, smallest_sign_flip_p
+
+    d = np.array([0.3, 0.1, -0.2, 0.4, 0.25, -0.05, 0.15])
+    means = [np.mean(np.array(sgn) * d) for sgn in itertools.product((1, -1), repeat=d.size)]
+    assert sign_flip_p(d) == pytest.approx(np.mean(np.abs(means) >= abs(d.mean()) - 1e-12))
+    assert sign_flip_p([0.2] * 5) == pytest.approx(smallest_sign_flip_p(5)) == pytest.approx(2 / 32)
+    assert sign_flip_p([0.4]) == 1.0 and sign_flip_p([0.0, 0.0, 0.0]) == 1.0 and sign_flip_p([]) == 1.0
+    # beyond the exact limit the patterns are drawn: close to the exact answer, and reproducible
+    big = np.tile(d, 3)[: EXACT_SIGN_FLIP_UNITS + 2]
+    drawn = sign_flip_p(big)
+    assert drawn == sign_flip_p(big)
+    n = big.size
+    signs = ((np.arange(2**n)[:, None] >> np.arange(n)) & 1) * 2 - 1  # every sign pattern
+    exact = np.mean(np.abs((signs * big).mean(axis=1)) >= abs(big.mean()) - 1e-12)
+    assert drawn == pytest.approx(exact, abs=0.01)
