@@ -1,8 +1,10 @@
 """Evaluate a policy in simulation: `python eval.py checkpoint=<dir>` or `python eval.py run_dir=<run>`.
 
 A checkpoint directory is enough (its `policy.json` says what the policy observes); with `run_dir`,
-`checkpoint` may also name one of the run's (`best`, `last`, `top`). Writes `eval/eval_results.json`,
-`eval/episodes.jsonl` and `eval/videos/*.mp4` under the run directory (or, without one, the checkpoint).
+`checkpoint` may also name one of the run's (`best`, `last`, `top`); `weights=ema` evaluates the
+exponential moving average of that checkpoint's weights instead (a run trained with `train.ema_decay`).
+Writes `eval/eval_results.json` (`"weights"`: raw | ema), `eval/episodes.jsonl` and `eval/videos/*.mp4`
+under the run directory (or, without one, the checkpoint).
 """
 
 from __future__ import annotations
@@ -30,7 +32,7 @@ def main(cfg: DictConfig) -> None:
     with config_values():
         settings = EvalSettings(**values)
     results = evaluate(run_dir, settings)
-    keys = ("model", "task", "episodes", "stage_successes", "successes", "latency_ms")
+    keys = ("model", "task", "weights", "episodes", "stage_successes", "successes", "latency_ms")
     print(json.dumps({k: results[k] for k in keys}))
 
 

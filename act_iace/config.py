@@ -95,6 +95,12 @@ class TrainConfig:
     success_top_k: int = 3
     success_workers: int = 2
     success_seed_start: int = 200000
+    # exponential moving average of the weights (docs/training.md, "EMA"), null: off. Kept beside the raw
+    # weights, never mixed into their training; every policy checkpoint then also holds <checkpoint>/ema/.
+    # The k-th update (k = 0, 1, ...) uses min(ema_decay, 1 - (1 + k)^-ema_power), Diffusion Policy's
+    # warmup; ema_power null: ema_decay from the first update
+    ema_decay: float | None = None
+    ema_power: float | None = 0.75
 
     def __post_init__(self) -> None:
         if self.batch_size < 1:
@@ -127,6 +133,10 @@ class TrainConfig:
         ):
             if getattr(self, key) < 0:
                 raise ValueError(f"train.{key}: must be >= 0, got {getattr(self, key)}")
+        if self.ema_decay is not None and not 0.0 < self.ema_decay < 1.0:
+            raise ValueError(f"train.ema_decay: must be in (0, 1) (null: no EMA), got {self.ema_decay}")
+        if self.ema_power is not None and not 0.0 < self.ema_power <= 1.0:
+            raise ValueError(f"train.ema_power: must be in (0, 1] (null: no warmup), got {self.ema_power}")
         if self.log_every_steps < 1:
             raise ValueError(f"train.log_every_steps: must be >= 1, got {self.log_every_steps}")
 

@@ -14,6 +14,7 @@ workers: ${eval.workers}
 threads: ${eval.threads}
 videos: ${eval.videos}
 checkpoint: ${eval.checkpoint}  # best | last | top of run_dir, or a checkpoint directory
+weights: raw     # raw | ema: the checkpoint's own weights, or their average (<checkpoint>/ema/, train.ema_decay)
 seed_start: ${eval.seed_start}
 device: ${eval.device}
 max_steps: null  # cap on policy steps per episode (smoke tests); null = the task's episode length

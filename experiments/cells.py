@@ -10,11 +10,13 @@ Two kinds of cell:
   ``run.json`` says complete and ``eval/eval_results.json`` exists.
 * ``modes=[...]`` (experiments/grid.py): record the demos if ``demos`` lacks some, train, evaluate
   ``checkpoint`` on ``episodes`` seeds in every execution mode (kept as ``eval/eval_results_<tag>.json``;
-  ``eval/eval_results.json`` is the first mode's), then copy the small outputs (`RESULT_FILES`) to
-  ``<results>/<cell>/``. Done when that holds a valid file of every mode, of this cell, of at least
-  ``episodes`` episodes (the layout experiments/learn.py writes too). A trained run missing some modes
-  only evaluates those. ``<results>/<cell>/`` always describes one training run: when the run here is a
-  different one (run.json's start time and host differ), it is evaluated in every mode and replaces it.
+  ``eval/eval_results.json`` is the first mode's), of the checkpoint's raw weights and, where asked, of
+  their EMA too (``weights=ema``, kept as ``eval/eval_results_<tag>_ema.json``), then copy the small
+  outputs (`RESULT_FILES`) to ``<results>/<cell>/``. Done when that holds a valid file of every mode, of
+  this cell, of at least ``episodes`` episodes (the layout experiments/learn.py writes too). A trained run
+  missing some modes only evaluates those. ``<results>/<cell>/`` always describes one training run: when
+  the run here is a different one (run.json's start time and host differ), it is evaluated in every mode
+  and replaces it.
 """
 
 from __future__ import annotations
@@ -64,10 +66,12 @@ def export_results(run: Path, dest: Path) -> list[Path]:
 
 @dataclass(frozen=True)
 class EvalMode:
-    """One execution mode of eval.py: ``chunk`` with a new chunk every `chunk_steps`, or ``ensemble``."""
+    """One evaluation of eval.py: the execution mode, ``chunk`` with a new chunk every `chunk_steps` or
+    ``ensemble``, of the checkpoint's `weights`: ``raw``, or ``ema``, their average (tag ``<mode>_ema``)."""
 
     mode: str
     chunk_steps: int | None = None
+    weights: str = "raw"
 
     @classmethod
     def parse(cls, text: str) -> EvalMode:
@@ -85,15 +89,20 @@ class EvalMode:
 
     @property
     def tag(self) -> str:
-        return mode_tag(self.mode, self.chunk_steps)
+        tag = mode_tag(self.mode, self.chunk_steps)
+        return tag if self.weights == "raw" else f"{tag}_{self.weights}"
 
     def overrides(self) -> list[str]:
+        weights = [] if self.weights == "raw" else [f"weights={self.weights}"]
         if self.mode == "chunk":
-            return ["mode=chunk", f"chunk_steps={self.chunk_steps or 'null'}"]
-        return ["mode=ensemble"]
+            return ["mode=chunk", f"chunk_steps={self.chunk_steps or 'null'}", *weights]
+        return ["mode=ensemble", *weights]
 
     def matches(self, doc: dict[str, Any]) -> bool:
-        """Whether an eval_results.json document was executed in this mode."""
+        """Whether an eval_results.json document was executed in this mode, of these weights (a document
+        older than the `weights` field is of the raw weights)."""
+        if doc.get("weights", "raw") != self.weights:
+            return False
         ex = doc.get("execution") or {}
         if ex.get("mode") != self.mode:
             return False

@@ -8,6 +8,7 @@ missing, `train.py`, `eval.py` in every execution mode, and a copy of the small 
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from pathlib import Path
 
@@ -42,6 +43,10 @@ def cell_from_config(cfg: DictConfig) -> Cell:
     modes = [EvalMode.parse(m) for m in parse_list(cfg.eval_modes)]
     if not modes:
         raise UserError("eval_modes: give at least one mode (chunk[:steps] or ensemble)")
+    weights = parse_list(cfg.eval_weights)
+    if weights not in (["raw"], ["raw", "ema"]):  # eval.py's weights=; raw first: the primary results
+        raise UserError(f"eval_weights: {weights} is neither [raw] nor [raw, ema]")
+    modes = [dataclasses.replace(m, weights=w) for w in weights for m in modes]
     tags = [m.tag for m in modes]
     if len(set(tags)) < len(tags):
         raise UserError(f"eval_modes: {tags} names a mode twice")

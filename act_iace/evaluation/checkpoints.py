@@ -14,9 +14,11 @@ from pathlib import Path
 import yaml
 
 from act_iace.data.observation import ObservationSpec
-from act_iace.policy import CONFIG_FILE, describe
+from act_iace.policy import CONFIG_FILE, EMA_DIR, describe
+from act_iace.user_errors import UserError
 
 NAMES = ("best", "last", "top")  # checkpoints/<name>/ of a run; top: the best of checkpoints/top.json
+WEIGHTS = ("raw", "ema")  # a checkpoint's own weights, or their average beside them (<checkpoint>/ema/)
 
 
 @dataclass(frozen=True)
@@ -28,8 +30,23 @@ class EvalTarget:
     demo_seeds: frozenset[int] | None  # env seeds of the training demos (None: unknown)
 
 
-def checkpoint_dir(run_dir: str | Path | None, checkpoint: str) -> Path:
-    """`checkpoint` is a directory, or with `run_dir` one of NAMES (`top`: the best of `top.json`)."""
+def checkpoint_dir(run_dir: str | Path | None, checkpoint: str, weights: str = "raw") -> Path:
+    """`checkpoint` is a directory, or with `run_dir` one of NAMES (`top`: the best of `top.json`);
+    `weights="ema"`: the averaged policy beside it, `<checkpoint>/ema/` (train.ema_decay)."""
+    directory = _named_dir(run_dir, checkpoint)
+    if weights == "raw":
+        return directory
+    averaged = directory / EMA_DIR
+    if not (averaged / CONFIG_FILE).is_file():
+        raise UserError(
+            f"weights={weights}: {directory} holds no averaged weights ({EMA_DIR}/{CONFIG_FILE} missing): "
+            "its run was trained without train.ema_decay, or the checkpoint keeps the raw policy only (as "
+            "checkpoints/top does); evaluate weights=raw"
+        )
+    return averaged
+
+
+def _named_dir(run_dir: str | Path | None, checkpoint: str) -> Path:
     if checkpoint not in NAMES:
         path = Path(checkpoint)
         if not (path / CONFIG_FILE).is_file():

@@ -26,7 +26,7 @@ import numpy as np
 from act_iace.atomic import atomic_write_json, remove_stale_temporaries
 from act_iace.data.aloha import EVAL_SEED_START
 from act_iace.data.observation import ObservationSpec
-from act_iace.evaluation.checkpoints import EvalTarget, checkpoint_dir, load_target
+from act_iace.evaluation.checkpoints import WEIGHTS, EvalTarget, checkpoint_dir, load_target
 from act_iace.evaluation.latency import summarize_ms
 from act_iace.evaluation.video import tile_frames, write_mp4
 from act_iace.kill_points import kill_point
@@ -46,6 +46,7 @@ class EvalSettings:
     threads: int = 1
     videos: int = 2
     checkpoint: str = "best"  # best | last | top (of run_dir), or a checkpoint directory
+    weights: str = "raw"  # raw | ema: the checkpoint's own weights, or their EMA (<checkpoint>/ema/)
     seed_start: int = EVAL_SEED_START
     device: str = "cpu"
     max_steps: int | None = None  # cap on policy steps per episode (tests, demos); None = the task's length
@@ -58,6 +59,8 @@ class EvalSettings:
                 raise ValueError(f"eval.{key}: must be a positive integer, got {v!r}")
         if self.mode not in MODES:
             raise ValueError(f"eval.mode: unknown {self.mode!r}; known: {', '.join(MODES)}")
+        if self.weights not in WEIGHTS:
+            raise ValueError(f"eval.weights: unknown {self.weights!r}; known: {', '.join(WEIGHTS)}")
         if self.k < 0:
             raise ValueError(f"eval.k: must be >= 0, got {self.k!r}")
         for key in ("chunk_steps", "max_steps"):
@@ -70,6 +73,8 @@ class EvalSettings:
     def fingerprint(self) -> dict[str, Any]:
         """What makes two episode records comparable (resume only mixes equal fingerprints)."""
         keys = ("checkpoint", "mode", "k", "chunk_steps", "max_steps", "seed_start")
+        # weights only when averaged: the records of evaluations older than that key stay resumable
+        keys += ("weights",) if self.weights != "raw" else ()
         return {k: getattr(self, k) for k in keys}
 
 
@@ -230,7 +235,8 @@ def _append(path: Path, rec: dict[str, Any]) -> None:
 def evaluate(run_dir: str | Path | None, settings: EvalSettings, log: Any = print) -> dict[str, Any]:
     """Evaluate `settings.checkpoint` (a name in `run_dir`, or a directory); returns (and writes) the
     ``eval_results.json`` document, into ``<run_dir>/eval/`` or, without a run, ``<checkpoint>/eval/``."""
-    target = load_target(checkpoint_dir(run_dir, settings.checkpoint))  # fail now, not in a worker
+    # fail now, not in a worker
+    target = load_target(checkpoint_dir(run_dir, settings.checkpoint, settings.weights))
     spec = target.observation
     out = (target.checkpoint_dir if run_dir is None else Path(run_dir)) / "eval"
     out.mkdir(exist_ok=True)
@@ -336,6 +342,7 @@ def summarize(target: EvalTarget, settings: EvalSettings, seeds: list[int], done
         "kind": task.kind,
         "seed": target.train_seed,
         "checkpoint": settings.checkpoint,
+        "weights": settings.weights,  # raw | ema (the grid keeps ema results apart: eval_results_<tag>_ema)
         "episodes": len(recs),
         "stages": stages,
         "stage_successes": {st: sum(bool(r["stages"][st]) for r in recs) for st in stages},

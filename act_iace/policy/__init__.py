@@ -2,6 +2,7 @@
 
 from act_iace.policy.policy import (
     CONFIG_FILE,
+    EMA_DIR,
     WEIGHTS_FILE,
     ExecutionConfig,
     Policy,
@@ -13,6 +14,7 @@ from act_iace.policy.temporal_ensemble import TemporalEnsembler, offline_tempora
 
 __all__ = [
     "CONFIG_FILE",
+    "EMA_DIR",
     "WEIGHTS_FILE",
     "ExecutionConfig",
     "Policy",

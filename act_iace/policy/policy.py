@@ -5,7 +5,9 @@ observations (qpos in joint units, uint8 images). Checkpoints are `policy.safete
 shards `policy-00001-of-00003.safetensors`, ... listed in `policy.json`, for a repository's file limit) plus
 `policy.json` (model config, norm stats, execution config, the observation spec and what the policy was
 trained on); loading never unpickles anything. A checkpoint is self-describing: evaluation needs nothing
-else (docs/interfaces.md, "Policy checkpoints").
+else (docs/interfaces.md, "Policy checkpoints"). A training run with `train.ema_decay` also writes the
+exponential moving average of its weights as a policy checkpoint of its own, `<checkpoint>/ema/`, whose
+`policy.json` says so (`"averaging"`).
 """
 
 from __future__ import annotations
@@ -38,6 +40,7 @@ NORM_FIELDS = ("qpos_mean", "qpos_std", "action_mean", "action_std")
 # inference-only export leaves them out (a third of `act`'s parameters at the cpu profile).
 TRAINING_ONLY_PREFIXES = ("cvae.",)
 WEIGHT_DTYPES = {"float32": torch.float32, "float16": torch.float16, "bfloat16": torch.bfloat16}
+EMA_DIR = "ema"  # <checkpoint>/ema/: the averaged weights (train.ema_decay) beside the raw ones
 
 
 def shard_names(n: int) -> list[str]:
@@ -118,6 +121,7 @@ class Policy(nn.Module):
         self._step = 0
         self._chunk: torch.Tensor | None = None
         self.inference_only = False  # set by `load` of an inference-only export: no CVAE encoder
+        self.averaging: dict[str, Any] | None = None  # the weights are an average ({"kind": "ema", ...})
 
     @property
     def device(self) -> torch.device:
@@ -219,19 +223,23 @@ class Policy(nn.Module):
         inference_only: bool = False,
         weights_dtype: str = "float32",
         shard_bytes: int | None = None,
+        state: dict[str, torch.Tensor] | None = None,
+        averaging: dict[str, Any] | None = None,
     ) -> Path:
         """Write policy.safetensors + policy.json. `inference_only` leaves out the training-only weights
         (TRAINING_ONLY_PREFIXES); `weights_dtype` ("float16", "bfloat16") stores floating tensors at that
         precision: both make a small artifact to ship. Loading casts back to the model's float32.
         `shard_bytes` splits the weights into files of at most that much tensor data (`shard_names`; the
-        safetensors header adds a few kB), for a repository that keeps no large file."""
+        safetensors header adds a few kB), for a repository that keeps no large file. `state` writes these
+        weights instead of the model's own (same keys: an average of them), described by `averaging`,
+        which policy.json keeps (default: the policy's own `averaging`, None for raw weights)."""
         if weights_dtype not in WEIGHT_DTYPES:
             raise UserError(f"weights_dtype: unknown {weights_dtype!r}; known: {', '.join(WEIGHT_DTYPES)}")
         directory = Path(directory)
         directory.mkdir(parents=True, exist_ok=True)
         dtype = WEIGHT_DTYPES[weights_dtype]
-        state = {}
-        for k, v in self.model.state_dict().items():
+        weights, state = self.model.state_dict() if state is None else state, {}
+        for k, v in weights.items():
             if (inference_only or self.inference_only) and k.startswith(TRAINING_ONLY_PREFIXES):
                 continue
             v = v.detach().contiguous().cpu()
@@ -254,6 +262,9 @@ class Policy(nn.Module):
             "weights_dtype": weights_dtype,
             "sha256": checksum.record(directory, *names),
         }
+        averaging = self.averaging if averaging is None else averaging
+        if averaging is not None:
+            meta["averaging"] = averaging
         if len(names) > 1:
             meta["weights_files"] = names
         atomic_write_text(directory / CONFIG_FILE, json.dumps(meta, indent=2) + "\n")
@@ -280,6 +291,7 @@ class Policy(nn.Module):
         obs = _observation(meta, meta_path)
         ex = execution or ExecutionConfig(**meta["execution"])
         policy = cls(cfg, stats, ex, False, obs, meta.get("trained_on"))
+        policy.averaging = meta.get("averaging")
         checksum.verify(directory, meta.get("sha256"), meta_path)
         state = {}  # load_state_dict casts float16/bfloat16 back to float32
         for name in names:

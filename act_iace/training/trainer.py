@@ -1,11 +1,12 @@
 """One trainer for every zoo member (`runner.run(cfg, run_dir)` drives it).
 
 Order of one step (the resume guarantee depends on it): forward -> non-finite check (all ranks) ->
-backward -> clip -> optimizer + scheduler step -> log -> validate (eval mode: z = mu, no dropout, no RNG
-draws) -> checkpoint -> stop if a SIGTERM/SIGINT came (`stop.py`: `checkpoints/last` is then written at
-this step). `checkpoints/last` stores weights, optimizer, scheduler, every RNG and the data position
-(epoch, samples of it consumed), so a killed run resumed from it replays exactly what the uninterrupted
-run would have done (CPU, same seed, same world size).
+backward -> clip -> optimizer + scheduler step -> EMA update (`train.ema_decay`; it only reads the
+weights) -> log -> validate (eval mode: z = mu, no dropout, no RNG draws) -> checkpoint -> stop if a
+SIGTERM/SIGINT came (`stop.py`: `checkpoints/last` is then written at this step). `checkpoints/last`
+stores weights, optimizer, scheduler, every RNG, the data position (epoch, samples of it consumed) and
+the EMA, so a killed run resumed from it replays exactly what the uninterrupted run would have done (CPU,
+same seed, same world size).
 """
 
 from __future__ import annotations
@@ -29,10 +30,11 @@ from act_iace.atomic import atomic_write_json
 from act_iace.data.augment import random_shift
 from act_iace.data.loader import BatchLoader
 from act_iace.kill_points import kill_point
-from act_iace.policy import Policy
+from act_iace.policy import EMA_DIR, Policy
 from act_iace.training.checkpoint import read_train_state, resolve_checkpoint, write_checkpoint
 from act_iace.training.data_setup import TrainData, build_data
 from act_iace.training.distributed import DistContext, all_reduce_mean, broadcast_flag
+from act_iace.training.ema import WeightEMA
 from act_iace.training.feature_cache import FeatureCache
 from act_iace.training.hooks import CheckpointHook
 from act_iace.training.logger import MetricsLogger
@@ -135,6 +137,8 @@ class Trainer:
         self.total_steps = int(min(epoch_steps, t.max_steps if t.max_steps is not None else math.inf))
         self.optimizer = build_optimizer(self.policy, cfg.optim)
         self.scheduler = build_scheduler(self.optimizer, t, self.total_steps)
+        # beside the raw weights, never in their way: it draws no random number and writes no parameter
+        self.ema = None if t.ema_decay is None else WeightEMA(self.policy.model, t.ema_decay, t.ema_power)
         self.progress = Progress(world_size=ctx.world_size)
         if resume_from is not None:
             self._load_train_state(resume_from)
@@ -177,17 +181,22 @@ class Trainer:
             rng = gathered
         else:
             rng = [rng]
-        return {
+        state = {
             "progress": asdict(self.progress),
             "optimizer": self.optimizer.state_dict(),
             "scheduler": self.scheduler.state_dict(),
             "rng": rng,
         }
+        if self.ema is not None:
+            state["ema"] = self.ema.state_dict()
+        return state
 
     def _load_train_state(self, checkpoint: Path) -> None:
         state = read_train_state(checkpoint)
         load_optimizer_state(self.optimizer, state["optimizer"])
         self.scheduler.load_state_dict(state["scheduler"])
+        if self.ema is not None:
+            self.ema.load_state_dict(state.get("ema"), checkpoint)
         self.progress = Progress(**state["progress"])
         rngs = state["rng"]
         if self.progress.world_size != self.ctx.world_size or len(rngs) != self.ctx.world_size:
@@ -203,16 +212,23 @@ class Trainer:
         state = self._train_state()  # collective under DDP: every rank calls it
         if not self.ctx.is_main:
             return self.dir.last
-        path = write_checkpoint(self.dir.last, self.policy.save, state)
+        path = write_checkpoint(self.dir.last, self.save_policies, state)
         for hook in self.hooks if hooks else ():
             score = hook(self.progress.step, path)
             if score is not None:
                 self.logger.log(self.progress.step, {"hook/score": score})
         return path
 
+    def save_policies(self, directory: Path) -> None:
+        """The policy into `directory`; with an EMA also the averaged policy into `directory/ema/`."""
+        self.policy.save(directory)
+        if self.ema is not None:
+            state = self.ema.averaged_state(self.policy.model)
+            self.policy.save(directory / EMA_DIR, state=state, averaging=self.ema.describe())
+
     def save_best(self) -> None:
         if self.ctx.is_main:
-            write_checkpoint(self.dir.best, self.policy.save)
+            write_checkpoint(self.dir.best, self.save_policies)
 
     def save_snapshot(self) -> None:
         """checkpoints/step_<N>/: the policy alone, plus the training time it took (learning curves)."""
@@ -221,7 +237,7 @@ class Trainer:
             timing = {"step": p.step, "train_wall_s": round(p.train_wall_s, 2), "precision": self.precision}
 
             def save(directory: Path) -> None:
-                self.policy.save(directory)
+                self.save_policies(directory)
                 atomic_write_json(directory / SNAPSHOT_FILE, timing)
 
             write_checkpoint(self.dir.checkpoints / f"step_{p.step:06d}", save)
@@ -246,6 +262,8 @@ class Trainer:
             out["train/grad_norm"] = float(torch.nn.utils.clip_grad_norm_(params, self.cfg.train.grad_clip))
         self.optimizer.step()
         self.scheduler.step()
+        if self.ema is not None:
+            self.ema.update(self.policy.model)
         return out
 
     @torch.no_grad()

@@ -15,6 +15,8 @@ train: cpu_b16       # conf/train/<profile> for train.py, the same for every cel
                      # recipe every committed cell was trained with (`cpu` until issue 12 made its step cheaper)
 eval: default        # conf/eval/<profile> for eval.py (workers, videos, k of the ensemble mode)
 eval_modes: [chunk:25, ensemble]  # chunk[:steps] | ensemble; the first is eval/eval_results.json
+eval_weights: [raw]  # [raw, ema]: also each mode of the checkpoint's EMA weights (a run trained with
+                     # train.ema_decay), kept as eval/eval_results_<mode>_ema.json
 episodes: 50         # evaluation episodes per mode (seeds from 100000; a result with more is kept)
 checkpoint: last     # what each mode evaluates
 outputs: outputs/grid    # run directories (checkpoints stay here, git-ignored)
