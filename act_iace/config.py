@@ -17,7 +17,7 @@ from typing import Any, TypeVar
 
 from omegaconf import OmegaConf
 
-from act_iace.data.aloha import CAMERAS, STATE_DIM
+from aloha_spec import CAMERAS, STATE_DIM
 
 SCHEDULERS = ("constant", "cosine")
 DEVICES = ("auto", "cpu", "cuda")

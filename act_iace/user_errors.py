@@ -22,7 +22,7 @@ import os
 import re
 import subprocess
 import sys
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from typing import Any
 
@@ -87,6 +87,15 @@ def user_message(err: BaseException) -> str | None:
         cmd = err.cmd if isinstance(err.cmd, str) else " ".join(map(str, err.cmd))
         return f"step failed with exit code {err.returncode}: {cmd}"
     return None
+
+
+def refuse_renamed_keys(overrides: Sequence[str], renamed: Mapping[str, str], note: str = "") -> None:
+    """Refuse a command-line override of a renamed key (`old=...`, `+old=...`, `~old`) with one line that
+    names the new key (`renamed`: old -> new), where Hydra would only say that it cannot override `old`."""
+    for arg in overrides:
+        key = arg.lstrip("+~").split("=", 1)[0]
+        if key in renamed:
+            raise UserError(f"{key}: renamed to {renamed[key]}" + (f"; {note}" if note else ""))
 
 
 @contextmanager

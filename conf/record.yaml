@@ -1,6 +1,6 @@
 # `python record.py task=<name> [key=value ...]`: scripted demonstrations -> 50 Hz ALOHA HDF5 episodes.
 # `task=<name>` picks conf/task/<name>.yaml (the same group train.py uses); its `name` is the sim task.
-# The other keys are the fields of sim_envs.recorder.RecordConfig.
+# The other keys are the fields of act_iace.recording.RecordConfig.
 defaults:
   - schema/task
   - task: transfer_cube
@@ -9,7 +9,7 @@ defaults:
 
 num_episodes: 50
 out_dir: ${task.dataset_dir}
-image_size: [480, 640]   # (H, W)
+render_size: [480, 640]  # (H, W) the frames are rendered and recorded at (task.image_size: what a policy sees)
 cameras: ${task.cameras}
 compress: true           # JPEG rows (ALOHA 2 layout)
 jpeg_quality: 90

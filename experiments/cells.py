@@ -115,11 +115,11 @@ class Demos:
 
     directory: Path  # as record.py and train.py are given it: relative to `root`, where they run
     episodes: int
-    record_args: tuple[str, ...] = ()  # extra record.py overrides, e.g. image_size=[240,320]
+    record_args: tuple[str, ...] = ()  # extra record.py overrides, e.g. render_size=[240,320]
     root: Path = Path(".")
 
     def missing(self) -> int:
-        from sim_envs.recorder import episode_path  # the file name record.py writes (imports MuJoCo)
+        from act_iace.recording import episode_path  # the file name record.py writes
 
         return sum(not episode_path(self.root / self.directory, i).is_file() for i in range(self.episodes))
 

@@ -83,7 +83,7 @@ def main(argv: list[str] | None = None) -> int:
     # record.py is resumable: finished episodes are kept, so a rerun records nothing.
     step(f"record {args.demos} {args.task} demos", [
         py, "record.py", f"task={args.task}", f"num_episodes={args.demos}", f"out_dir={data}",
-        f"image_size=[{h},{w}]", "compress=false", f"workers={args.workers}",
+        f"render_size=[{h},{w}]", "compress=false", f"workers={args.workers}",
     ])  # fmt: skip
     steps = args.train_steps
     train = [

@@ -135,7 +135,7 @@ def record_cmd(p: Plan) -> list[str]:
         f"task={TASK}",
         f"num_episodes={n}",
         f"out_dir={p.demos}",
-        f"image_size=[{h},{w}]",
+        f"render_size=[{h},{w}]",
         f"workers={workers}",
     ]
     return cmd + (["episode_len=40", "max_retries=0"] if p.dry else [])

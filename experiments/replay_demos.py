@@ -22,10 +22,10 @@ import json
 import sys
 from pathlib import Path
 
-from act_iace.data.aloha import CONTROL_HZ
 from act_iace.data.downsample import downsample_indices
 from act_iace.data.episode import list_episodes, read_episode
 from act_iace.user_errors import UserError, run_main
+from aloha_spec import CONTROL_HZ
 
 STRIDE = 2  # 50 Hz recordings, 25 Hz policies (DESIGN: trained at 25 Hz)
 

@@ -1,4 +1,8 @@
-"""MuJoCo bimanual ViperX 300s task suite: scene, tasks, scripted demonstrators, recorder.
+"""MuJoCo bimanual ViperX 300s task suite: scene, tasks, scripted demonstrators.
+
+Stands on its own: it imports nothing of `act_iace` and takes the ALOHA facts (control rate, cameras,
+state layout, native frame size) from `aloha_spec`. record.py's recorder, which writes what the
+demonstrators do as dataset episodes, is `act_iace.recording`, above both.
 
 import sim_envs
 env = sim_envs.make_env("transfer_cube", image_size=(240, 320))
@@ -15,15 +19,15 @@ os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
 
 from collections.abc import Sequence  # noqa: E402
 
+from aloha_spec import CONTROL_HZ, NATIVE_IMAGE_SIZE  # noqa: E402
 from sim_envs.env import SimEnv, TaskSpec  # noqa: E402
-from sim_envs.scene import CONTROL_HZ  # noqa: E402
 from sim_envs.task import Task  # noqa: E402
 from sim_envs.tasks import TASKS, available_tasks, get_task_class  # noqa: E402
 
 
 def make_env(
     task: str,
-    image_size: tuple[int, int] | Sequence[int] = (480, 640),
+    image_size: tuple[int, int] | Sequence[int] = NATIVE_IMAGE_SIZE,
     cameras: Sequence[str] | None = None,
     policy_hz: int = CONTROL_HZ,
     render: bool = True,

@@ -26,8 +26,8 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
+from aloha_spec import CONTROL_HZ, SIDES
 from sim_envs.ik import DEMO_SMOOTH, ArmIK
-from sim_envs.scene import CONTROL_HZ, SIDES
 
 if TYPE_CHECKING:
     from sim_envs.env import SimEnv

@@ -22,11 +22,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from aloha_spec import ARM_JOINTS, CAMERAS, CONTROL_HZ, NATIVE_IMAGE_SIZE, SIDES, STATE_DIM
 from sim_envs.scene import (
-    ARM_JOINTS,
-    CAMERAS,
-    CONTROL_HZ,
-    SIDES,
     START_ARM_QPOS,
     START_GRIPPER,
     arm_prefix,
@@ -58,7 +55,7 @@ class SimEnv:
     def __init__(
         self,
         task: Task,
-        image_size: tuple[int, int] = (480, 640),
+        image_size: tuple[int, int] = NATIVE_IMAGE_SIZE,
         cameras: Sequence[str] | None = None,
         policy_hz: int = CONTROL_HZ,
         render: bool = True,
@@ -250,8 +247,8 @@ class SimEnv:
 
     def step(self, action: np.ndarray) -> tuple[dict, dict]:
         action = np.asarray(action, dtype=np.float64).reshape(-1)
-        if action.shape != (14,) or not np.all(np.isfinite(action)):
-            raise ValueError(f"step: action must be 14 finite values, got shape {action.shape}")
+        if action.shape != (STATE_DIM,) or not np.all(np.isfinite(action)):
+            raise ValueError(f"step: action must be {STATE_DIM} finite values, got shape {action.shape}")
         n = CONTROL_HZ // self.policy_hz
         prev = self._last_action
         for k in range(n):

@@ -21,7 +21,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from sim_envs.scene import ARM_JOINTS, CONTROL_HZ, SIDES, arm_prefix
+from aloha_spec import ARM_JOINTS, CONTROL_HZ, SIDES, STATE_DIM
+from sim_envs.scene import arm_prefix
 from sim_envs.tasks import TASKS
 
 
@@ -50,8 +51,8 @@ class GymEnv(gym.Env):
         self.action_space = spaces.Box(np.array(lo, np.float32), np.array(hi, np.float32), dtype=np.float32)
         h, w = self.sim.image_size
         obs_spaces = {
-            "qpos": spaces.Box(-np.inf, np.inf, (14,), np.float64),
-            "qvel": spaces.Box(-np.inf, np.inf, (14,), np.float64),
+            "qpos": spaces.Box(-np.inf, np.inf, (STATE_DIM,), np.float64),
+            "qvel": spaces.Box(-np.inf, np.inf, (STATE_DIM,), np.float64),
         }
         if self.sim.renderer is not None:  # render=False: no "images" key at all
             cams = {c: spaces.Box(0, 255, (h, w, 3), np.uint8) for c in self.sim.spec.cameras}

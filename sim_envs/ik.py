@@ -9,7 +9,8 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from sim_envs.scene import ARM_JOINTS, arm_prefix, grasp_site
+from aloha_spec import ARM_JOINTS
+from sim_envs.scene import arm_prefix, grasp_site
 
 DEMO_SMOOTH = 0.1  # joint-step cost used along demonstrator trajectories
 

@@ -24,11 +24,8 @@ import xml.etree.ElementTree as ET
 import mujoco
 import numpy as np
 
-from act_iace.data.aloha import CAMERAS, CONTROL_HZ
+from aloha_spec import ARM_JOINTS, SIDES
 
-__all__ = ["CAMERAS", "CONTROL_HZ"]  # re-exported: sim_envs modules import them from here
-SIDES = ("left", "right")
-ARM_JOINTS = ("waist", "shoulder", "elbow", "forearm_roll", "wrist_angle", "wrist_rotate")
 START_ARM_QPOS = (0.0, -0.96, 1.16, 0.0, -0.3, 0.0)  # ACT's sim start pose, per arm
 START_GRIPPER = 0.1  # normalised, nearly closed as in ACT
 FINGER_CLOSED = 0.01844

@@ -31,7 +31,7 @@ pytestmark = pytest.mark.slow
 REPO = Path(__file__).resolve().parents[1]
 KILLED = -signal.SIGKILL
 
-RECORD = ["record.py", "task=transfer_cube", "num_episodes=4", "image_size=[24,32]", "episode_len=40",
+RECORD = ["record.py", "task=transfer_cube", "num_episodes=4", "render_size=[24,32]", "episode_len=40",
           "max_retries=0", "compress=true"]  # fmt: skip
 TRAIN = ["train.py", "model=act", "task=transfer_cube", "train=smoke", "task.image_size=[24,32]",
          "train.epochs=null", "train.max_steps=12", "train.ckpt_every_steps=3",

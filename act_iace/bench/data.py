@@ -29,12 +29,12 @@ import numpy as np
 import torch
 from torch.utils.data import DataLoader, Dataset, RandomSampler
 
-from act_iace.data.aloha import CAMERAS as ALOHA_CAMERAS
 from act_iace.data.cache import EpisodeCache
 from act_iace.data.dataset import ChunkDataset
 from act_iace.data.downsample import downsample_indices
 from act_iace.data.episode import list_episodes, write_episode
 from act_iace.data.loader import BatchLoader
+from aloha_spec import CAMERAS as ALOHA_CAMERAS
 
 CAMERAS = list(ALOHA_CAMERAS)
 

@@ -25,13 +25,13 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from act_iace.data.aloha import CAMERAS as ALOHA_CAMERAS
 from act_iace.data.normalize import NormStats
 from act_iace.data.observation import ObservationSpec
 from act_iace.evaluation.latency import summarize_ms
 from act_iace.evaluation.rollout import EvalSettings, evaluate
 from act_iace.models import MODELS, ModelConfig
 from act_iace.policy import ExecutionConfig, Policy
+from aloha_spec import CAMERAS as ALOHA_CAMERAS
 
 CAMS4 = list(ALOHA_CAMERAS)
 CAMS3 = ["cam_high", "cam_left_wrist", "cam_right_wrist"]

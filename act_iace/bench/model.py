@@ -20,10 +20,10 @@ import time
 import numpy as np
 import torch
 
-from act_iace.data.aloha import CAMERAS as ALOHA_CAMERAS
 from act_iace.data.normalize import NormStats
 from act_iace.models import MODELS, ModelConfig, count_parameters
 from act_iace.policy import ExecutionConfig, Policy
+from aloha_spec import CAMERAS as ALOHA_CAMERAS
 
 CAMERAS = list(ALOHA_CAMERAS)
 CONFIGS = {

@@ -70,11 +70,11 @@ def _frames_per_s(task: str, size: tuple[int, int], frames: int) -> dict[str, fl
 
 
 def _record_rate(task: str, episodes: int, episode_len: int, workers: int, default_settings: bool) -> dict:
-    from sim_envs.recorder import RecordConfig, record_episodes
+    from act_iace.recording import RecordConfig, record_episodes
 
     render = {"shadows": True, "msaa": 4, "reflections": True} if default_settings else {}
     with tempfile.TemporaryDirectory() as tmp:
-        cfg = RecordConfig(task=task, num_episodes=episodes, out_dir=tmp, image_size=(480, 640),
+        cfg = RecordConfig(task=task, num_episodes=episodes, out_dir=tmp, render_size=(480, 640),
                            compress=not default_settings, workers=workers, episode_len=episode_len,
                            max_retries=0, render_kwargs=render)  # fmt: skip
         t0 = time.perf_counter()
@@ -113,7 +113,7 @@ def main(argv: list[str]) -> None:
         "recording": {
             "episode_len": args.episode_len,
             "cameras": 4,
-            "image_size": [480, 640],
+            "render_size": [480, 640],
             "fast_parallel": fast,
             "serial_default_settings": base,
             "speedup": round(fast["episodes_per_min"] / base["episodes_per_min"], 2),

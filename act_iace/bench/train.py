@@ -36,7 +36,6 @@ from torch.utils.data import DataLoader, Dataset
 from torch.utils.flop_counter import FlopCounterMode
 
 from act_iace.config import TaskConfig, TrainConfig
-from act_iace.data.aloha import CAMERAS as ALOHA_CAMERAS
 from act_iace.data.episode import write_episode
 from act_iace.models import MODELS, ModelConfig, build_model, gaussian_kl
 from act_iace.training.distributed import DistContext
@@ -44,6 +43,7 @@ from act_iace.training.optim import OptimConfig
 from act_iace.training.run_config import RunConfig
 from act_iace.training.run_dir import RunDir
 from act_iace.training.trainer import Trainer
+from aloha_spec import CAMERAS as ALOHA_CAMERAS
 
 ALL_CAMERAS = list(ALOHA_CAMERAS)
 MODEL_KW = dict(hidden_dim=256, dim_feedforward=1024, nheads=8, enc_layers=4, chunk_size=100)

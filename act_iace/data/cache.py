@@ -24,10 +24,10 @@ from typing import Any
 
 import numpy as np
 
-from act_iace.data.aloha import STATE_DIM
 from act_iace.data.downsample import downsample_indices
 from act_iace.data.episode import EpisodeReader
 from act_iace.data.errors import EpisodeFormatError
+from aloha_spec import STATE_DIM
 
 log = logging.getLogger(__name__)
 DEFAULT_MEMORY_BUDGET = 8 * 1024**3  # bytes of frames kept in RAM before switching to a memmap file

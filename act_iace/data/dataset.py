@@ -18,12 +18,12 @@ import torch
 from torch.utils.data import Dataset
 
 from act_iace.data import lerobot_cache
-from act_iace.data.aloha import STATE_DIM
 from act_iace.data.cache import DEFAULT_MEMORY_BUDGET, EpisodeCache
 from act_iace.data.episode import list_episodes, no_episodes_error
 from act_iace.data.lerobot_format import LeRobotSource, is_lerobot_root
 from act_iace.data.normalize import NormStats
 from act_iace.data.split import Split
+from aloha_spec import STATE_DIM
 
 
 def hwc_to_chw(frames: np.ndarray) -> np.ndarray:

@@ -20,10 +20,10 @@ import h5py
 import numpy as np
 
 from act_iace.data import jpeg
-from act_iace.data.aloha import STATE_DIM
 from act_iace.data.errors import EpisodeFormatError
 from act_iace.data.frames import FrameSource
 from act_iace.kill_points import kill_point
+from aloha_spec import STATE_DIM
 
 QPOS, QVEL, EFFORT, ACTION = "/observations/qpos", "/observations/qvel", "/observations/effort", "/action"
 IMAGES, COMPRESS_LEN = "/observations/images", "/compress_len"

@@ -16,13 +16,13 @@ from pathlib import Path
 
 import numpy as np
 
-from act_iace.data.aloha import STATE_DIM
 from act_iace.data.cache import DEFAULT_MEMORY_BUDGET, EpisodeCache
 from act_iace.data.downsample import downsample_indices
 from act_iace.data.errors import EpisodeFormatError
 from act_iace.data.frames import resize_frame
 from act_iace.data.lerobot_format import EpisodeRef, LeRobotSource
 from act_iace.data.video_io import iter_frames
+from aloha_spec import STATE_DIM
 
 
 def episode_paths(source: LeRobotSource) -> list[Path]:

@@ -19,7 +19,6 @@ from typing import Any
 
 import numpy as np
 
-from act_iace.data.aloha import CONTROL_HZ, STATE_DIM
 from act_iace.data.downsample import downsample_indices
 from act_iace.data.episode import EpisodeReader, list_episodes, no_episodes_error
 from act_iace.data.errors import EpisodeFormatError
@@ -27,6 +26,7 @@ from act_iace.data.lerobot_export_meta import FeatureStats, write_meta
 from act_iace.data.lerobot_format import ACTION, EFFORT, IMAGE_PREFIX, STATE, VELOCITY
 from act_iace.data.video_io import VideoWriter, video_info
 from act_iace.kill_points import kill_point
+from aloha_spec import CONTROL_HZ, STATE_DIM
 
 _BLOCK = 64  # frames read, resized and encoded at a time (bounded memory)
 VIDEO_PATH = "videos/{video_key}/chunk-{chunk_index:03d}/file-{file_index:03d}.mp4"

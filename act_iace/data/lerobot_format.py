@@ -21,8 +21,8 @@ from typing import Any
 
 import numpy as np
 
-from act_iace.data.aloha import CONTROL_HZ
 from act_iace.data.errors import EpisodeFormatError
+from aloha_spec import CONTROL_HZ
 
 INFO = "meta/info.json"
 STATE, VELOCITY, EFFORT, ACTION = "observation.state", "observation.velocity", "observation.effort", "action"

@@ -14,8 +14,8 @@ from typing import Any
 import numpy as np
 
 from act_iace.data import jpeg
-from act_iace.data.aloha import CONTROL_HZ, STATE_DIM
 from act_iace.data.frames import RESIZE, resize_frame
+from aloha_spec import CONTROL_HZ, STATE_DIM
 
 
 @dataclass(frozen=True)

@@ -8,8 +8,8 @@ from typing import Any
 
 import numpy as np
 
-from act_iace.data.aloha import STATE_DIM
 from act_iace.data.episode import EpisodeReader, list_episodes, no_episodes_error
+from aloha_spec import STATE_DIM
 
 _DECODE_BLOCK = 64  # frames decoded at a time when validating (bounded memory)
 

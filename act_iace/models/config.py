@@ -12,7 +12,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from act_iace.data.aloha import ARM_DIM, CAMERAS, STATE_DIM
+from aloha_spec import ARM_DIM, CAMERAS, STATE_DIM
 
 BACKBONES = ("resnet18",)
 BACKBONE_TRAINABLE = ("layer2+", "all")

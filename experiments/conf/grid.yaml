@@ -23,7 +23,7 @@ outputs: outputs/grid    # run directories (checkpoints stay here, git-ignored)
 results: results/cpu     # small outputs per cell; null: keep them in the run directory only
 data: data               # demos of a task go to <data>/<task> (the task YAMLs' dataset_dir)
 demos: 50                # scripted demonstrations per task, recorded when missing
-record_args: ["image_size=[240,320]", "cameras=[cam_high,cam_left_wrist,cam_right_wrist]", "workers=2"]
+record_args: ["render_size=[240,320]", "cameras=[cam_high,cam_left_wrist,cam_right_wrist]", "workers=2"]
 train_overrides: []  # extra train.py overrides, e.g. ["model.local_enc_layers=1"] (a variant: own results)
 eval_overrides: []   # extra eval.py overrides, e.g. ["workers=1"]
 commit: false        # git-commit each finished cell's results directory (that path only)

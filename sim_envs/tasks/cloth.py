@@ -37,7 +37,8 @@ from typing import TYPE_CHECKING, ClassVar
 import mujoco
 import numpy as np
 
-from sim_envs.scene import SIDES, TABLE_GEOM, arm_prefix, finger_to_gripper, finger_vel_to_gripper
+from aloha_spec import SIDES
+from sim_envs.scene import TABLE_GEOM, arm_prefix, finger_to_gripper, finger_vel_to_gripper
 from sim_envs.task import Task
 
 if TYPE_CHECKING:

@@ -27,10 +27,10 @@ MEAN_TOL, P99_TOL = 0.5, 4.0
 
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory):
-    from sim_envs.recorder import RecordConfig, record_episodes
+    from act_iace.recording import RecordConfig, record_episodes
 
     out = tmp_path_factory.mktemp("parity")
-    cfg = RecordConfig(task="transfer_cube", num_episodes=1, out_dir=str(out), image_size=SOURCE,
+    cfg = RecordConfig(task="transfer_cube", num_episodes=1, out_dir=str(out), render_size=SOURCE,
                        cameras=list(CAMS), workers=1)  # fmt: skip
     record_episodes(cfg, progress=False)
     path = list_episodes(out)[0]

@@ -17,7 +17,8 @@ def test_tiny_grid_end_to_end(tmp_path):
     grid = [
         sys.executable, str(ROOT / "experiments" / "grid.py"), "model=act", "task=transfer_cube", "seed=0",
         "train=smoke", "demos=2", "episodes=2", "eval=quick", f"data={tmp_path / 'data'}",
-        f"outputs={tmp_path / 'out'}", f"results={results}", 'record_args=["image_size=[24,32]","workers=1"]',
+        f"outputs={tmp_path / 'out'}", f"results={results}",
+        'record_args=["render_size=[24,32]","workers=1"]',
         'eval_overrides=["workers=1","videos=0","max_steps=5"]',
     ]  # fmt: skip
     r = subprocess.run(grid, cwd=tmp_path, capture_output=True, text=True, timeout=1800)

@@ -23,7 +23,7 @@ def test_the_cuda_plan_fits_eight_minutes_at_paper_sizes(tmp_path: Path) -> None
     assert set(plan.limits) == {"tests", "bench", "record", "train", "eval"}
     assert sum(plan.limits.values()) <= 480 - 20
     record = gpu_check.record_cmd(plan)
-    assert "workers=16" in record and "image_size=[480,640]" in record and "episode_len=40" not in record
+    assert "workers=16" in record and "render_size=[480,640]" in record and "episode_len=40" not in record
     train = gpu_check.train_cmd(plan, 300, episodes=32)
     assert {"model=iace_split", "train=paper", "train.max_steps=300", "train.val_fraction=0.2"} <= set(train)
     assert not any(

@@ -15,7 +15,7 @@ def _run(*args, cwd):
 def test_a_recorded_demo_replays_at_both_rates(tmp_path):
     data = tmp_path / "data"
     r = _run(str(ROOT / "record.py"), "task=transfer_cube", "num_episodes=1", f"out_dir={data}",
-             "image_size=[24,32]", "cameras=[cam_high]", "workers=1", cwd=ROOT)  # fmt: skip
+             "render_size=[24,32]", "cameras=[cam_high]", "workers=1", cwd=ROOT)  # fmt: skip
     assert r.returncode == 0, r.stderr[-2000:]
     out = tmp_path / "replay.json"
     r = _run(str(ROOT / "experiments" / "replay_demos.py"), str(data), "--json", str(out), cwd=tmp_path)

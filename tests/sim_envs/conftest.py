@@ -8,8 +8,9 @@ import mujoco
 import numpy as np
 import pytest
 
+from aloha_spec import ARM_JOINTS
 from sim_envs.ik import ArmIK
-from sim_envs.scene import ARM_JOINTS, arm_prefix
+from sim_envs.scene import arm_prefix
 
 
 def _place_arm(env, side: str, pos, quat, finger: float) -> None:

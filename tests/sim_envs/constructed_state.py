@@ -5,8 +5,9 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from aloha_spec import ARM_JOINTS
 from sim_envs.ik import ArmIK
-from sim_envs.scene import ARM_JOINTS, START_ARM_QPOS, arm_prefix
+from sim_envs.scene import START_ARM_QPOS, arm_prefix
 
 
 def set_joint(env, name: str, value) -> None:

@@ -2,7 +2,8 @@ import numpy as np
 import pytest
 
 import sim_envs
-from sim_envs.scene import CAMERAS, build_model, compose_xml, finger_to_gripper, gripper_to_finger
+from aloha_spec import CAMERAS
+from sim_envs.scene import build_model, compose_xml, finger_to_gripper, gripper_to_finger
 from sim_envs.tasks import TASKS, TaskRegistry
 
 ALL_TASKS = {

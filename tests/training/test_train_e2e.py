@@ -11,7 +11,6 @@ from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
 from act_iace.config import TrainConfig, register_resolvers
-from act_iace.data.aloha import CAMERAS
 from act_iace.data.observation import ObservationSpec
 from act_iace.data.split import split_episodes
 from act_iace.models import MODELS
@@ -21,6 +20,7 @@ from act_iace.training.checkpoint import read_train_state
 from act_iace.training.data_setup import build_data
 from act_iace.training.feature_cache import FeatureCache
 from act_iace.training.precision import cpu_name
+from aloha_spec import CAMERAS
 
 REPO = Path(__file__).resolve().parents[2]
 

@@ -1,4 +1,4 @@
-"""record_episodes: files validate and load (act_iace.data), reruns resume, workers, failed demos."""
+"""act_iace.recording: files validate and load (act_iace.data), reruns resume, workers, failed demos."""
 
 import json
 import subprocess
@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 
 from act_iace.data.episode import list_episodes, read_episode
-from sim_envs.recorder import RecordConfig, episode_path, record_episodes
+from act_iace.recording import RecordConfig, episode_path, record_episodes
 
 
 def _cfg(tmp_path, **kw):
-    base = dict(task="transfer_cube", num_episodes=2, out_dir=str(tmp_path / "ep"), image_size=(24, 32),
+    base = dict(task="transfer_cube", num_episodes=2, out_dir=str(tmp_path / "ep"), render_size=(24, 32),
                 cameras=["cam_high", "cam_left_wrist"], workers=1, episode_len=20, max_retries=0)  # fmt: skip
     return RecordConfig(**(base | kw))
 
@@ -50,9 +50,9 @@ def test_record_validate_load_and_resume(tmp_path):
 
 
 def test_record_py_entry_point(tmp_path):
-    repo = Path(__file__).resolve().parents[2]
+    repo = Path(__file__).resolve().parents[1]
     out = tmp_path / "rec"
-    args = ["task=insertion", "num_episodes=1", f"out_dir={out}", "image_size=[12,16]", "workers=1",
+    args = ["task=insertion", "num_episodes=1", f"out_dir={out}", "render_size=[12,16]", "workers=1",
             "episode_len=5", "max_retries=0", "cameras=[cam_high]"]  # fmt: skip
     proc = subprocess.run([sys.executable, "record.py", *args], cwd=repo, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
@@ -60,6 +60,18 @@ def test_record_py_entry_point(tmp_path):
     assert summary["recorded"] == 1 and summary["task"] == "insertion"
     assert read_episode(out / "episode_0.hdf5").images["cam_high"].shape == (5, 12, 16, 3)
     assert not (repo / "record.log").exists()
+
+
+@pytest.mark.parametrize("old", ["image_size=[12,16]", "+image_size=[12,16]"])
+def test_record_py_names_the_renamed_render_size(tmp_path, old):
+    repo = Path(__file__).resolve().parents[1]
+    args = ["task=insertion", "num_episodes=1", f"out_dir={tmp_path / 'rec'}", old]
+    proc = subprocess.run([sys.executable, "record.py", *args], cwd=repo, capture_output=True, text=True)
+    assert proc.returncode == 2, proc.stderr
+    (line,) = proc.stderr.strip().splitlines()
+    assert line.startswith("record.py: error: image_size: renamed to render_size")
+    assert "task.image_size" in line  # and says which size the other name is
+    assert not (tmp_path / "rec").exists()
 
 
 def test_failed_demos_retry_with_fresh_seeds(tmp_path):

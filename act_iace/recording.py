@@ -2,6 +2,11 @@
 
     summary = record_episodes(RecordConfig(task="transfer_cube", num_episodes=50, out_dir="data/tc"))
 
+The bridge from the simulator to the dataset, so it sits above both: it runs `sim_envs`' scripted
+demonstrators and writes what they did with `act_iace.data`; `sim_envs` itself imports nothing of
+`act_iace`. `render_size` is the (H, W) the frames are rendered and stored at; the size a policy trains at
+is the task's `image_size` (the training cache resizes to it).
+
 * Episode i is `episode_<i>.hdf5`, written by `act_iace.data.episode.write_episode` (atomic: `.tmp` then
   `os.replace`), with attrs fps, task, seed, success, stages, demo_noise, attempts.
 * Failed demonstrations: episode i first uses seed `seed_start + i`; if its demo fails the success check it
@@ -26,7 +31,9 @@ from queue import Empty
 import h5py
 import numpy as np
 
-from act_iace.data.aloha import CONTROL_HZ, EVAL_SEED_START, STATE_DIM
+from act_iace.data.aloha import EVAL_SEED_START
+from act_iace.data.episode import write_episode
+from aloha_spec import CAMERAS, CONTROL_HZ, NATIVE_IMAGE_SIZE, STATE_DIM
 
 
 @dataclass
@@ -34,7 +41,7 @@ class RecordConfig:
     task: str
     num_episodes: int = 50
     out_dir: str = "data/sim"
-    image_size: tuple[int, int] = (480, 640)
+    render_size: tuple[int, int] = NATIVE_IMAGE_SIZE  # (H, W) the frames are rendered and recorded at
     cameras: list[str] | None = None
     compress: bool = True
     jpeg_quality: int = 90
@@ -52,7 +59,7 @@ class RecordConfig:
             raise ValueError(f"workers: must be >= 1, got {self.workers}")
         if self.demo_noise < 0:
             raise ValueError(f"demo_noise: must be >= 0, got {self.demo_noise}")
-        self.image_size = (int(self.image_size[0]), int(self.image_size[1]))
+        self.render_size = (int(self.render_size[0]), int(self.render_size[1]))
         last = self.seed_start + self.num_episodes * (self.max_retries + 1)
         if last > EVAL_SEED_START:
             raise ValueError(f"seed_start/num_episodes: seeds would reach {last}, into the evaluation seeds")
@@ -79,7 +86,6 @@ def is_valid_episode(path: Path, length: int, cameras: list[str]) -> bool:
 
 
 def _record_one(env, cfg: RecordConfig, i: int) -> dict:
-    from act_iace.data.episode import write_episode
     from sim_envs.demo import run_demo
 
     ep = None
@@ -116,7 +122,7 @@ def _make_env(cfg: RecordConfig):
     import sim_envs
 
     return sim_envs.make_env(
-        cfg.task, image_size=cfg.image_size, cameras=cfg.cameras, render=True, **cfg.render_kwargs
+        cfg.task, image_size=cfg.render_size, cameras=cfg.cameras, render=True, **cfg.render_kwargs
     )
 
 
@@ -138,7 +144,6 @@ def record_episodes(cfg: RecordConfig, progress: bool = True) -> dict:
     """Record the missing episodes of `cfg.out_dir`; returns (and saves) a summary dict."""
     from tqdm import tqdm
 
-    from sim_envs.scene import CAMERAS
     from sim_envs.tasks import get_task_class
 
     length = cfg.episode_len or get_task_class(cfg.task).episode_len
