@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from act_iace.evaluation.runs import load_run, parse_eval_results, results_name
+from act_iace.analysis.runs import load_run, parse_eval_results, results_name
 from act_iace.user_errors import Stopped, UserError
 
 ACTIONS = ("skip", "export", "eval", "resume", "train")
@@ -386,17 +386,17 @@ def _uncommitted(repo_root: Path, path: str) -> bool:
 
 
 def refresh_docs(cell: Cell, repo_root: Path, log: Callable[[str], None] = print) -> list[str]:
-    """Rebuild the generated blocks of `cell.refresh` (act_iace/evaluation/refresh.py) from the results as
+    """Rebuild the generated blocks of `cell.refresh` (act_iace/analysis/refresh.py) from the results as
     they are now; returns the files that changed. A file with uncommitted changes of its own is left alone
     (the cell's commit would take them too), and a file whose blocks cannot be rebuilt is logged, not
     raised: hours of training are not lost to a broken marker."""
-    from act_iace.evaluation.refresh import refresh_file
+    from act_iace.analysis.refresh import refresh_file
 
     changed = []
     for name in cell.refresh:
         if _uncommitted(repo_root, name):
             log(f"  {name} has uncommitted changes: its generated blocks are left as they are "
-                f"(python -m act_iace.evaluation.refresh {name})")  # fmt: skip
+                f"(python -m act_iace.analysis.refresh {name})")  # fmt: skip
             continue
         try:
             with contextlib.chdir(repo_root):  # the blocks' commands name paths from the repository root

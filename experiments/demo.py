@@ -96,7 +96,7 @@ def main(argv: list[str] | None = None) -> int:
     for model in args.model.split(","):
         print(f"\n== [{time.time() - t0:6.0f} s] train + evaluate {model}", flush=True)
         run_cell(Cell(model, args.task, 0, outputs, train, evaluate), REPO_ROOT)
-    step("results table: the small policy trained now", [py, "-m", "act_iace.evaluation.table", str(outputs)])
+    step("results table: the small policy trained now", [py, "-m", "act_iace.analysis.table", str(outputs)])
     if shipped is not None:
         # evaluated in a copy, so the repository's policies/ stays as committed (eval writes beside it)
         copy = args.outputs.resolve().with_name(args.outputs.name + "_shipped") / shipped.name
@@ -106,7 +106,7 @@ def main(argv: list[str] | None = None) -> int:
             py, "eval.py", f"checkpoint={copy}", f"episodes={args.shipped_episodes}", "mode=chunk",
             "chunk_steps=25", f"workers={args.workers}", f"videos={args.shipped_episodes}",
         ])  # fmt: skip
-        step("results table: the shipped policy", [py, "-m", "act_iace.evaluation.table", str(copy.parent)])
+        step("results table: the shipped policy", [py, "-m", "act_iace.analysis.table", str(copy.parent)])
         video = first_success_video(copy / "eval")
         print("\nvideo of a successful episode: " + (str(video) if video else "none (no episode succeeded)"))
     print(f"\ndemo done in {time.time() - t0:.0f} s; runs, videos and eval results under {outputs}")

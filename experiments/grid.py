@@ -3,7 +3,7 @@
 Each Hydra job is one (model, task, seed) cell (experiments/cells.py): record the task's demos if some are
 missing, `train.py`, `eval.py` in every execution mode, and a copy of the small outputs to
 `<results>/<cell>/`; cells already there are skipped and interrupted ones resumed. Afterwards:
-`python -m act_iace.evaluation.table results/cpu` and `python -m act_iace.evaluation.paired results/cpu`.
+`python -m act_iace.analysis.table results/cpu` and `python -m act_iace.analysis.paired results/cpu`.
 """
 
 from __future__ import annotations

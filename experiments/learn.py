@@ -14,7 +14,7 @@
 3. Prints `{"model", "task", "rows": [{wall_s, steps, success, ci_low, ci_high, episodes}], "final": ...}`
    and saves `<out>/learn.png` (success against training minutes, with the 95% Wilson intervals).
    `--results DIR` also copies the small outputs (configs, curves, results; never weights) to DIR, for
-   committing (`python -m act_iace.evaluation.table results/cpu` reads them).
+   committing (`python -m act_iace.analysis.table results/cpu` reads them).
 
 Evaluation runs after training, never beside it, so it does not slow the timed training.
 """
@@ -33,7 +33,7 @@ from cells import export_results, mode_tag  # experiments/cells.py (this folder)
 
 from act_iace.atomic import atomic_write_json
 from act_iace.evaluation.rollout import EvalSettings, success_rate
-from act_iace.evaluation.stats import wilson_interval
+from act_iace.analysis.stats import wilson_interval
 from act_iace.training.trainer import SNAPSHOT_FILE
 from act_iace.user_errors import UserError, run_main
 

@@ -105,7 +105,7 @@ def measured(cmd: list[str], log: Path) -> dict[str, Any]:
 
 def evaluate(policy: Any, spec: Any, seeds: list[int], mode: str, max_steps: int | None) -> dict[str, Any]:
     from act_iace.evaluation.rollout import EvalSettings, make_env, run_episode
-    from act_iace.evaluation.stats import wilson_interval
+    from act_iace.analysis.stats import wilson_interval
 
     settings = EvalSettings(
         episodes=len(seeds),

@@ -26,15 +26,15 @@ from pathlib import Path
 
 from IPython.display import Markdown, display
 
-from act_iace.evaluation.attention import attention_for_run, pick_attention_run
-from act_iace.evaluation.claims import check, to_brief
-from act_iace.evaluation.curves import curves_figure, load_curves
-from act_iace.evaluation.curves import to_markdown as curves_markdown
-from act_iace.evaluation.plots import attention_figure, success_bars
-from act_iace.evaluation.runs import find_runs
-from act_iace.evaluation.seed_spread import compare as seed_compare
-from act_iace.evaluation.seed_spread import to_markdown as seed_markdown
-from act_iace.evaluation.table import build_table, to_markdown, to_summary
+from act_iace.analysis.claims import check, to_brief
+from act_iace.analysis.curves import curves_figure, load_curves
+from act_iace.analysis.curves import to_markdown as curves_markdown
+from act_iace.analysis.plots import success_bars
+from act_iace.analysis.runs import find_runs
+from act_iace.analysis.seed_spread import compare as seed_compare
+from act_iace.analysis.seed_spread import to_markdown as seed_markdown
+from act_iace.analysis.table import build_table, to_markdown, to_summary
+from act_iace.evaluation.attention import attention_figure, attention_for_run, pick_attention_run
 
 OUTPUTS = Path(os.environ.get("ACT_IACE_OUTPUTS", "outputs"))
 runs = find_runs(OUTPUTS)
@@ -70,7 +70,7 @@ else:
 # Each claim (IACE-split first on asynchronous tasks, IACE-single first on synchronous ones, both ahead
 # of ACT and of their ablations over the two kinds) as comparisons over training runs: one unit per
 # (task, training seed), the sign-flip test over the units, Holm within each claim set
-# (`act_iace.evaluation.claims`; every comparison: `python -m act_iace.evaluation.claims <dir> --mode
+# (`act_iace.analysis.claims`; every comparison: `python -m act_iace.analysis.claims <dir> --mode
 # chunk25,ensemble`). Runs without per-episode outcomes pair with nothing, so their claims wait.
 
 # %%
@@ -84,8 +84,9 @@ else:
 # ## One model, two training seeds
 #
 # How far the training seed alone moves a model, the reason the claims take the run as the unit: each
-# model is paired with itself trained on another seed, on the same evaluation episodes (`act_iace.evaluation.seed_spread`; `python -m act_iace.evaluation.seed_spread <dir>
-# --mode chunk25`): a decided row is a gap that the training seed alone made.
+# model is paired with itself trained on another seed, on the same evaluation episodes
+# (`act_iace.analysis.seed_spread`; `python -m act_iace.analysis.seed_spread <dir> --mode chunk25`): a
+# decided row is a gap that the training seed alone made.
 
 # %%
 for mode, _ in by_mode:

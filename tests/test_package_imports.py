@@ -69,3 +69,18 @@ def test_the_recorder_sits_on_the_side_that_knows_both():
     names = top_level(imported_modules((ROOT / "act_iace" / "recording.py").read_text()))
     assert {"act_iace", "aloha_spec", "sim_envs"} <= names
     assert not (ROOT / "sim_envs" / "recorder.py").exists()
+
+
+def test_the_analysis_package_does_not_load_torch():
+    """`act_iace.analysis` reads committed results on any machine: importing all of it loads no torch."""
+    import subprocess
+    import sys
+
+    code = (
+        "import importlib, pkgutil, sys, act_iace.analysis as a\n"
+        "for m in pkgutil.iter_modules(a.__path__): importlib.import_module('act_iace.analysis.' + m.name)\n"
+        "print(sorted(k for k in sys.modules if k == 'torch' or k.startswith('torch.')))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip() == "[]"

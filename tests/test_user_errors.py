@@ -111,6 +111,6 @@ def test_eval_of_a_missing_run_and_table_of_nothing(tmp_path):
     res = _script("eval.py", f"run_dir={tmp_path / 'nope'}")
     assert res.returncode == 2 and res.stderr.count("\n") == 1, res.stderr
     assert res.stderr.startswith(f"eval.py: error: {tmp_path / 'nope'}") and "missing" in res.stderr
-    res = _script("-m", "act_iace.evaluation.table", str(tmp_path))
+    res = _script("-m", "act_iace.analysis.table", str(tmp_path))
     assert res.returncode == 2 and res.stdout == "", res.stdout
     assert res.stderr.strip().endswith("no evaluated runs (no eval/eval_results.json below it)")

@@ -6,8 +6,8 @@
 #   a subset:              python experiments/grid.py -m model=act,iace_split task=lift_board seed=0
 #   locally, 2 at a time:  python experiments/grid.py -m hydra/launcher=joblib hydra.launcher.n_jobs=2
 #   on SLURM:              python experiments/grid.py -m hydra/launcher=submitit_slurm hydra.launcher.partition=<p>
-#   the tables:            python -m act_iace.evaluation.table results/cpu [--mode ensemble]
-#                          python -m act_iace.evaluation.paired results/cpu [--mode ensemble]
+#   the tables:            python -m act_iace.analysis.table results/cpu [--mode ensemble]
+#                          python -m act_iace.analysis.paired results/cpu [--mode ensemble]
 model: act
 task: lift_board
 seed: 0
@@ -28,7 +28,7 @@ train_overrides: []  # extra train.py overrides, e.g. ["model.local_enc_layers=1
 eval_overrides: []   # extra eval.py overrides, e.g. ["workers=1"]
 commit: false        # git-commit each finished cell's results directory (that path only)
 refresh: [README.md, docs/results.md]  # with commit: rebuild these files' generated blocks (the tables made
-                     # from results/cpu, act_iace/evaluation/refresh.py) into the same commit; [] for none
+                     # from results/cpu, act_iace/analysis/refresh.py) into the same commit; [] for none
 dry_run: false
 
 hydra:

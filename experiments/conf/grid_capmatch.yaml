@@ -4,7 +4,7 @@
 # task, where the paper puts iace_single first and which is off the ceiling that transfer_cube's chunked
 # execution is at; other tasks on the command line (task=handover_can).
 #   python experiments/grid.py -m --config-name grid_capmatch [dry_run=true]
-#   python -m act_iace.evaluation.table results/cpu capmatch=results/cpu-capmatch
+#   python -m act_iace.analysis.table results/cpu capmatch=results/cpu-capmatch
 defaults:
   - grid
   - _self_

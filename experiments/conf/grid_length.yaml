@@ -7,7 +7,7 @@
 # weights train (docs/training.md, "EMA"): every policy checkpoint also holds ema/. Each cell evaluates its
 # last checkpoint in both execution modes, raw and EMA: eval/eval_results_{chunk25,ensemble}[_ema].json.
 #   what would run:   python experiments/grid.py -m --config-name grid_length dry_run=true
-#   the tables:       python -m act_iace.evaluation.table results/length --mode chunk25      (and chunk25_ema)
+#   the tables:       python -m act_iace.analysis.table results/length --mode chunk25      (and chunk25_ema)
 #   a snapshot:       python eval.py weights=ema episodes=50 \
 #                       checkpoint=outputs/grid-length/act_handover_can_s0/checkpoints/step_003400
 #                     (results in that checkpoint's ema/eval/; with weights=raw in its eval/)

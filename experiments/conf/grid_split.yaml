@@ -5,8 +5,8 @@
 # seed's other effects and the split's can be told apart: near seed 1's rates -> not the split; near
 # seed 0's -> the split. Its own outputs and results (a variant never mixes with the default cells).
 #   python experiments/grid.py -m --config-name grid_split [dry_run=true] [model=act,iace_single]
-#   python -m act_iace.evaluation.table results/cpu split0=results/cpu-split0
-#   python -m act_iace.evaluation.paired results/cpu split0=results/cpu-split0 --baseline act
+#   python -m act_iace.analysis.table results/cpu split0=results/cpu-split0
+#   python -m act_iace.analysis.paired results/cpu split0=results/cpu-split0 --baseline act
 defaults:
   - grid
   - _self_

@@ -6,7 +6,7 @@
 # the cloth ones. Finished cells (in results/table) are skipped on any machine.
 #   what would run:   python experiments/grid.py -m --config-name grid_table dry_run=true
 #   the anchor row:   python experiments/grid.py -m --config-name grid_table task=transfer_cube seed=0
-#   the table:        python -m act_iace.evaluation.table results/table
+#   the table:        python -m act_iace.analysis.table results/table
 defaults:
   - grid
   - _self_

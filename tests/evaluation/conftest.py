@@ -7,47 +7,6 @@ from pathlib import Path
 
 import pytest
 
-
-def write_run(
-    root: Path,
-    model: str,
-    task: str,
-    seed: int,
-    stage_successes: dict[str, int] | None,
-    *,
-    episodes: int = 25,
-    kind: str = "async",
-    successes: int | None = None,
-    status: str = "complete",
-    checkpoint: str = "best",
-    name: str | None = None,
-) -> Path:
-    """One run dir; ``stage_successes=None`` writes a run without eval results."""
-    d = root / "2026-01-01" / (name or f"00-00-00_{model}_{task}_s{seed}")
-    d.mkdir(parents=True)
-    (d / "run.json").write_text(json.dumps({"model": model, "task": task, "seed": seed, "status": status}))
-    (d / "config.yaml").write_text(f"model:\n  name: {model}\ntask:\n  name: {task}\nseed: {seed}\n")
-    if stage_successes is not None:
-        stages = list(stage_successes)
-        res = {
-            "model": model, "task": task, "kind": kind, "seed": seed, "checkpoint": checkpoint,
-            "episodes": episodes, "stages": stages, "stage_successes": stage_successes,
-            "successes": stage_successes[stages[-1]] if successes is None else successes,
-            "eval_seeds": list(range(100000, 100000 + episodes)),
-            "execution": {"mode": "ensemble", "k": 0.01},
-            "latency_ms": {"mean": 1.0, "p50": 1.0, "p95": 1.0},
-        }  # fmt: skip
-        (d / "eval").mkdir()
-        (d / "eval" / "eval_results.json").write_text(json.dumps(res))
-    return d
-
-
-@pytest.fixture
-def make_run():
-    """``make_run(root, model, task, seed, stage_successes, **kw)`` -> run dir (see ``write_run``)."""
-    return write_run
-
-
 TINY_MODEL = dict(hidden_dim=32, dim_feedforward=64, nheads=2, enc_layers=1, local_enc_layers=1,
                   iace_layers=1, chunk_size=4, latent_dim=8, pretrained_backbone=False)  # fmt: skip
 CAMERAS = ["cam_high", "cam_left_wrist", "cam_right_wrist"]

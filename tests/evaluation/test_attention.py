@@ -54,8 +54,8 @@ def test_from_checkpoint(tmp_path):
 
 
 def test_pick_attention_run(tmp_path, make_run):
+    from act_iace.analysis.runs import find_runs
     from act_iace.evaluation.attention import pick_attention_run
-    from act_iace.evaluation.runs import find_runs
 
     make_run(tmp_path, "act", "lift_board", 0, None)
     split = make_run(tmp_path, "iace_split", "lift_board", 0, None)

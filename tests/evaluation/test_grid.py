@@ -314,7 +314,7 @@ def test_run_cell_trains_evaluates_each_mode_exports_and_commits_that_path_only(
 
 def test_the_cells_commit_carries_the_docs_tables_it_changed(tmp_path, monkeypatch, git_repo):
     repo, git = tmp_path, git_repo
-    command = "python -m act_iace.evaluation.table results --summary chunk25,ensemble --no-caption"
+    command = "python -m act_iace.analysis.table results --summary chunk25,ensemble --no-caption"
     block = f"<!-- generated: {command} -->"
     (repo / "README.md").write_text(f"# r\n{block}\n| stale |\n<!-- end generated -->\nprose\n")
     (repo / "notes.md").write_text(f"{block}\n<!-- end generated -->\n")

@@ -37,7 +37,7 @@ def test_tiny_grid_end_to_end(tmp_path):
     assert all(len(d["per_episode_success"]) == 2 and d["checkpoint"] == "last" for d in docs.values())
     assert json.loads((cell / "eval/eval_results.json").read_text()) == docs["chunk25"]
     assert (tmp_path / "out" / "act_transfer_cube_s0" / "checkpoints" / "last").is_dir()  # weights stay there
-    table = [sys.executable, "-m", "act_iace.evaluation.table", str(results), "--mode", "ensemble"]
+    table = [sys.executable, "-m", "act_iace.analysis.table", str(results), "--mode", "ensemble"]
     t = subprocess.run(table, cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert t.returncode == 0 and "| act |" in t.stdout and "temporal ensembling" in t.stdout, t.stderr
     again = subprocess.run(grid, cwd=tmp_path, capture_output=True, text=True, timeout=600)

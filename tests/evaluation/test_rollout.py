@@ -8,9 +8,9 @@ from pathlib import Path
 import imageio.v2 as imageio
 import pytest
 
+from act_iace.analysis.runs import load_run
+from act_iace.analysis.table import build_table, to_markdown
 from act_iace.evaluation.rollout import EvalSettings, evaluate
-from act_iace.evaluation.runs import load_run
-from act_iace.evaluation.table import build_table, to_markdown
 
 SHORT = dict(max_steps=5, workers=1, videos=1, threads=1)
 

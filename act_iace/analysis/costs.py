@@ -1,6 +1,6 @@
 """What each run cost: training precision, seconds per step, training wall time, evaluation minutes.
 
-    python -m act_iace.evaluation.costs results/cpu [--format md|json]
+    python -m act_iace.analysis.costs results/cpu [--format md|json]
 
 Per run: the code it trained from (run.json's `code` commit, then `code_at_resume`'s when it was resumed
 from another; "+dirty" when the tree had uncommitted changes); `precision` and the machine from run.json
@@ -24,9 +24,9 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-from act_iace.evaluation.curves import METRICS_FILE, metrics_rows
-from act_iace.evaluation.runs import RunRecord, base_model, load_sources, parse_sources
-from act_iace.evaluation.table import MODEL_ORDER, TASK_ORDER
+from act_iace.analysis.curves import METRICS_FILE, metrics_rows
+from act_iace.analysis.runs import RunRecord, base_model, load_sources, parse_sources
+from act_iace.analysis.table import MODEL_ORDER, TASK_ORDER
 from act_iace.user_errors import UserError, run_main
 
 CAP = 3.0  # an interval longer than CAP x the median counts as CAP x the median (a pause, not training)
@@ -159,7 +159,7 @@ def to_markdown(costs: Sequence[RunCost]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(
-        prog="python -m act_iace.evaluation.costs", description=__doc__.splitlines()[0]
+        prog="python -m act_iace.analysis.costs", description=__doc__.splitlines()[0]
     )
     ap.add_argument("outputs", nargs="+", help="directories holding run directories; LABEL=DIR for a variant")
     ap.add_argument("--format", choices=["md", "json"], default="md")

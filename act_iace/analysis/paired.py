@@ -1,6 +1,6 @@
 """Paired comparison of each model with a baseline, episode by episode, on the same evaluation seeds.
 
-    python -m act_iace.evaluation.paired results/cpu [capmatch=results/cpu-capmatch] [--mode chunk25]
+    python -m act_iace.analysis.paired results/cpu [capmatch=results/cpu-capmatch] [--mode chunk25]
         [--baseline act] [--format md|csv|json]
 
 For each task and each model other than the baseline, an episode of the model is paired with the
@@ -9,12 +9,12 @@ initial state), using only pairs present in both (`per_episode_success` of `eval
 with `eval_seeds`). Per (task, model): the pairs, the training seeds they came from, both success rates
 over those pairs, the difference, the discordant counts b (model succeeded, baseline failed) and c (the
 reverse), the exact two-sided McNemar p-value (binomial on b + c) and Newcombe's 95% interval for the
-paired difference (act_iace.evaluation.stats.paired_difference_interval), and the training precision of
+paired difference (act_iace.analysis.stats.paired_difference_interval), and the training precision of
 the two runs (run.json `precision`): "fp32 vs bf16" marks pairs whose runs trained in different precisions,
 on different machines, so that their difference is confounded with it.
 
 This answers "do these particular trained networks differ?", never "is this architecture better?" (that
-is a question about training runs, and `act_iace.evaluation.claims` answers it with the run as the unit).
+is a question about training runs, and `act_iace.analysis.claims` answers it with the run as the unit).
 Both treat *episodes* as the unit: pairs pooled over training seeds are taken as independent, so the
 spread between training seeds (a second source of variance) is not in the interval or the p-value.
 With more than one training seed, each row also gives the difference on each seed's pairs alone
@@ -34,9 +34,9 @@ from collections import defaultdict
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 
-from act_iace.evaluation.runs import EvalResult, RunRecord, load_sources, parse_sources, parse_train_seeds
-from act_iace.evaluation.stats import mcnemar_exact_p, paired_difference_interval
-from act_iace.evaluation.table import MODEL_ORDER, TASK_ORDER, execution_label, ordered
+from act_iace.analysis.runs import EvalResult, RunRecord, load_sources, parse_sources, parse_train_seeds
+from act_iace.analysis.stats import mcnemar_exact_p, paired_difference_interval
+from act_iace.analysis.table import MODEL_ORDER, TASK_ORDER, execution_label, ordered
 from act_iace.user_errors import UserError, run_main
 
 
@@ -197,7 +197,7 @@ def to_markdown(report: PairedReport) -> str:
     lines = [
         f"**Do these trained networks differ from `{report.baseline}`'s?** (execution: "
         f"{'; '.join(report.executions) or '—'}, from {source}; whether the *architectures* differ is a "
-        "question about training runs: `act_iace.evaluation.claims`). Pairs: the same training seed and "
+        "question about training runs: `act_iace.analysis.claims`). Pairs: the same training seed and "
         "evaluation seed. Difference in percentage points with Newcombe's 95% interval (method 10); p: "
         "exact two-sided McNemar test; b: episodes only "
         f"the model solved, c: only `{report.baseline}` solved. Episodes are the unit: training-seed "
@@ -244,7 +244,7 @@ FORMATTERS = {"md": to_markdown, "csv": to_csv, "json": to_json}
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(
-        prog="python -m act_iace.evaluation.paired", description=__doc__.splitlines()[0]
+        prog="python -m act_iace.analysis.paired", description=__doc__.splitlines()[0]
     )
     ap.add_argument("results", nargs="+", help="directories of run directories; LABEL=DIR names a variant "
                     "(its models become <model>[LABEL])")  # fmt: skip

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from act_iace.evaluation.runs import find_runs
-from act_iace.evaluation.seed_power import TaskSpread, main, runs_needed, size_of_tests, spread, unit_sd
+from act_iace.analysis.runs import find_runs
+from act_iace.analysis.seed_power import TaskSpread, main, runs_needed, size_of_tests, spread, unit_sd
 
 
 def _write(root, make_run, model, task, seed, k, n=50):

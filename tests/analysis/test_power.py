@@ -3,8 +3,8 @@ import math
 
 import pytest
 
-from act_iace.evaluation.power import main
-from act_iace.evaluation.stats import detectable_difference, mcnemar_exact_p, mcnemar_power
+from act_iace.analysis.power import main
+from act_iace.analysis.stats import detectable_difference, mcnemar_exact_p, mcnemar_power
 
 
 def brute_force_power(n, pd, diff, alpha=0.05):

@@ -2,8 +2,8 @@ import json
 
 import pytest
 
-from act_iace.evaluation.costs import estimate_train_s, main, run_cost, step_intervals
-from act_iace.evaluation.runs import find_runs, load_run
+from act_iace.analysis.costs import estimate_train_s, main, run_cost, step_intervals
+from act_iace.analysis.runs import find_runs, load_run
 from act_iace.user_errors import UserError
 
 

@@ -3,8 +3,8 @@ from pathlib import Path
 
 import pytest
 
-from act_iace.evaluation import refresh
-from act_iace.evaluation.table import main as table_main
+from act_iace.analysis import refresh
+from act_iace.analysis.table import main as table_main
 from act_iace.user_errors import UserError
 
 REPO = Path(__file__).resolve().parents[2]
@@ -34,7 +34,7 @@ def _doc(tmp_path, body: str) -> Path:
 def test_a_stale_block_is_rebuilt_and_the_prose_around_it_kept(tmp_path, make_run, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     _run(tmp_path / "res", make_run)
-    command = "python -m act_iace.evaluation.table res --summary chunk25 --no-caption"
+    command = "python -m act_iace.analysis.table res --summary chunk25 --no-caption"
     doc = _doc(
         tmp_path,
         f"# Results\n\nprose above\n<!-- generated: {command} -->\n| old |\n{refresh.END}\nprose below\n",
@@ -75,13 +75,13 @@ def test_the_summary_without_its_caption_is_the_table_alone(tmp_path, make_run, 
     "body, message",
     [
         (
-            "<!-- generated: python -m act_iace.evaluation.costs res -->\n| x |\n",
+            "<!-- generated: python -m act_iace.analysis.costs res -->\n| x |\n",
             r"doc.md:1: generated block not closed",
         ),
         ("<!-- end generated -->\n", r"doc.md:1: '<!-- end generated -->' without"),
         (
-            "<!-- generated: python -m act_iace.evaluation.costs a -->\n"
-            "<!-- generated: python -m act_iace.evaluation.costs b -->\n<!-- end generated -->\n",
+            "<!-- generated: python -m act_iace.analysis.costs a -->\n"
+            "<!-- generated: python -m act_iace.analysis.costs b -->\n<!-- end generated -->\n",
             r"doc.md:2: a generated block begins inside the one of line 1",
         ),
         (
@@ -89,19 +89,19 @@ def test_the_summary_without_its_caption_is_the_table_alone(tmp_path, make_run, 
             r"doc.md:1: a generated block's command is",
         ),
         (
-            "<!-- generated: python -m act_iace.evaluation.video x -->\n<!-- end generated -->\n",
-            r"doc.md:1: act_iace.evaluation.video is not a results tool",
+            "<!-- generated: python -m act_iace.analysis.video x -->\n<!-- end generated -->\n",
+            r"doc.md:1: act_iace.analysis.video is not a results tool",
         ),
         (
-            "<!-- generated: python -m act_iace.evaluation.curves r --out x -->\n<!-- end generated -->\n",
+            "<!-- generated: python -m act_iace.analysis.curves r --out x -->\n<!-- end generated -->\n",
             r"doc.md:1: a generated block is what its command prints; drop --out",
         ),
         (
-            "<!-- generated: python -m act_iace.evaluation.costs nowhere -->\n<!-- end generated -->\n",
-            r"doc.md:1: python -m act_iace.evaluation.costs nowhere: ",
+            "<!-- generated: python -m act_iace.analysis.costs nowhere -->\n<!-- end generated -->\n",
+            r"doc.md:1: python -m act_iace.analysis.costs nowhere: ",
         ),
         (
-            "<!-- generated: python -m act_iace.evaluation.costs --bogus -->\n<!-- end generated -->\n",
+            "<!-- generated: python -m act_iace.analysis.costs --bogus -->\n<!-- end generated -->\n",
             r"doc.md:1: .*the tool rejected its arguments",
         ),
     ],

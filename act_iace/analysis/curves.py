@@ -1,7 +1,7 @@
 """Learning curves of many runs: one panel per task, one colour per model, one line per training seed.
 
-    python -m act_iace.evaluation.curves results/cpu --out docs/images/grid_curves.png [--metric val/l1]
-    python -m act_iace.evaluation.curves results/cpu --metric val/l1_first --format md   # values
+    python -m act_iace.analysis.curves results/cpu --out docs/images/grid_curves.png [--metric val/l1]
+    python -m act_iace.analysis.curves results/cpu --metric val/l1_first --format md   # values
 
 Reads each run's `metrics.jsonl` (the trainer's log, committed with every grid cell) and plots `--metric`
 (any key the trainer logs: `val/l1`, `val/l1_first` (the first chunk's error, where a reach is decided),
@@ -22,8 +22,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from act_iace.evaluation.runs import RunRecord, load_sources, parse_sources
-from act_iace.evaluation.table import MODEL_ORDER, TASK_ORDER, ordered
+from act_iace.analysis.runs import RunRecord, load_sources, parse_sources
+from act_iace.analysis.table import MODEL_ORDER, TASK_ORDER, ordered
 from act_iace.user_errors import UserError, run_main
 
 METRICS_FILE = "metrics.jsonl"
@@ -166,7 +166,7 @@ def curves_figure(curves: Sequence[Curve], metric: str, smooth_n: int = 1, log_y
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(
-        prog="python -m act_iace.evaluation.curves", description=__doc__.splitlines()[0]
+        prog="python -m act_iace.analysis.curves", description=__doc__.splitlines()[0]
     )
     ap.add_argument("outputs", nargs="+", help="directories holding run directories; LABEL=DIR for a variant")
     ap.add_argument("--metric", default="val/l1", help="a key of metrics.jsonl (default val/l1)")

@@ -1,17 +1,17 @@
 """What a paired comparison can decide: the smallest difference in success rate that the exact McNemar
 test finds with a given power, from the discordant rate the results show.
 
-    python -m act_iace.evaluation.power results/cpu [--mode chunk25] [--baseline act] [--tasks A,B]
+    python -m act_iace.analysis.power results/cpu [--mode chunk25] [--baseline act] [--tasks A,B]
         [--seeds 1,2,3] [--power 0.8] [--alpha 0.05] [--format md|json]
-    python -m act_iace.evaluation.power --discordant 0.2,0.35 --pairs 50 [--seeds 1,2,3]
+    python -m act_iace.analysis.power --discordant 0.2,0.35 --pairs 50 [--seeds 1,2,3]
 
 From results: per task, every model's episodes are paired with the baseline's as in
-`act_iace.evaluation.paired`; the discordant rate is the share of pairs on which exactly one of the two
+`act_iace.analysis.paired`; the discordant rate is the share of pairs on which exactly one of the two
 succeeded, pooled over the task's models ((b + c) / pairs), and "pairs per seed" the evaluation episodes a
 training seed contributes. A last row pools the tasks (the paper's claims are averages over tasks). For
 each number of training seeds S, the table gives the smallest difference (percentage points) that a
 model shows over the baseline with probability >= the power, over S x pairs-per-seed pairs at that
-discordant rate (`act_iace.evaluation.stats.detectable_difference`).
+discordant rate (`act_iace.analysis.stats.detectable_difference`).
 
 Like the paired comparison it treats episodes as the unit: the spread between training seeds is left
 out, so the differences that the grid can really decide are *larger* than these. The discordant rate is
@@ -26,9 +26,9 @@ import json
 import sys
 from dataclasses import asdict, dataclass
 
-from act_iace.evaluation.paired import compare
-from act_iace.evaluation.runs import load_sources, parse_sources
-from act_iace.evaluation.stats import detectable_difference
+from act_iace.analysis.paired import compare
+from act_iace.analysis.runs import load_sources, parse_sources
+from act_iace.analysis.stats import detectable_difference
 from act_iace.user_errors import UserError, run_main
 
 ALL_TASKS = "all tasks"
@@ -115,7 +115,7 @@ def _floats(text: str, name: str) -> list[float]:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(
-        prog="python -m act_iace.evaluation.power", description=__doc__.splitlines()[0]
+        prog="python -m act_iace.analysis.power", description=__doc__.splitlines()[0]
     )
     ap.add_argument(
         "results", nargs="*", help="directories of run directories (as for the paired comparison)"

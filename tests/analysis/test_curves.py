@@ -2,8 +2,8 @@ import json
 
 import pytest
 
-from act_iace.evaluation.curves import load_curves, main, read_curve, smooth, to_markdown
-from act_iace.evaluation.runs import find_runs
+from act_iace.analysis.curves import load_curves, main, read_curve, smooth, to_markdown
+from act_iace.analysis.runs import find_runs
 from act_iace.user_errors import UserError
 
 
@@ -60,7 +60,7 @@ def test_a_labelled_directory_is_its_own_curve(runs, tmp_path, make_run):
     other = tmp_path / "capmatch"
     d = make_run(other, "iace_split", "lift_board", 0, {"grasp": 5, "lift": 4}, kind="sync")
     write_metrics(d, val_rows(0.25, 0.07))
-    from act_iace.evaluation.runs import load_sources
+    from act_iace.analysis.runs import load_sources
 
     curves, _ = load_curves(load_sources([(None, runs / "2026-01-01"), ("cm", other)]), "val/l1")
     assert sorted(c.model for c in curves) == ["act", "act", "iace_split", "iace_split[cm]"]
@@ -93,7 +93,7 @@ def test_cli_exit_code_2_on_a_missing_directory(tmp_path):
     import sys
 
     r = subprocess.run(
-        [sys.executable, "-m", "act_iace.evaluation.curves", str(tmp_path / "nope"), "--format", "md"],
+        [sys.executable, "-m", "act_iace.analysis.curves", str(tmp_path / "nope"), "--format", "md"],
         capture_output=True,
         text=True,
     )

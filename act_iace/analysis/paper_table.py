@@ -2,7 +2,7 @@
 each kind's mean beside its tasks, one execution mode per table; and a figure with one dot per training
 seed, so that the spread the seed makes is seen at a glance.
 
-    python -m act_iace.evaluation.paper_table results/table [--mode chunk25] [--train-seeds 0]
+    python -m act_iace.analysis.paper_table results/table [--mode chunk25] [--train-seeds 0]
         [--figure docs/images/table_seeds.png]
 
 A cell is a task's final-stage success (%), the mean over the model's training seeds, with the lowest and
@@ -20,9 +20,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from act_iace.evaluation.paired import index_results
-from act_iace.evaluation.runs import RunRecord, load_sources, parse_sources, parse_train_seeds
-from act_iace.evaluation.table import MISSING, MODEL_ORDER, TASK_ORDER, mode_title, ordered
+from act_iace.analysis.paired import index_results
+from act_iace.analysis.runs import RunRecord, load_sources, parse_sources, parse_train_seeds
+from act_iace.analysis.table import MISSING, MODEL_ORDER, TASK_ORDER, mode_title, ordered
 from act_iace.user_errors import UserError, run_main
 
 KIND_BLOCKS = (("async", "async mean"), ("sync", "sync mean"), ("anchor", None))
@@ -128,7 +128,7 @@ def seed_dots(tables: Sequence[PaperTable], path: Path) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m act_iace.evaluation.paper_table",
+    ap = argparse.ArgumentParser(prog="python -m act_iace.analysis.paper_table",
                                  description=__doc__.splitlines()[0])  # fmt: skip
     ap.add_argument("results", nargs="+", help="directories of run directories (LABEL=DIR for a variant)")
     ap.add_argument("--mode", default=None, help="comma-separated modes, a table each (chunk25,ensemble)")

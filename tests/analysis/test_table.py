@@ -2,9 +2,9 @@ import json
 
 import pytest
 
-from act_iace.evaluation.runs import find_runs, load_run
-from act_iace.evaluation.stats import wilson_interval
-from act_iace.evaluation.table import MISSING, SUCCESS, build_table, main, to_csv, to_latex, to_markdown
+from act_iace.analysis.runs import find_runs, load_run
+from act_iace.analysis.stats import wilson_interval
+from act_iace.analysis.table import MISSING, SUCCESS, build_table, main, to_csv, to_latex, to_markdown
 from act_iace.user_errors import UserError
 
 FT = ("fold", "pick", "place")

@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from act_iace.evaluation.claims import check, main, orderings
-from act_iace.evaluation.runs import find_runs
-from act_iace.evaluation.stats import holm, mcnemar_exact_p
+from act_iace.analysis.claims import check, main, orderings
+from act_iace.analysis.runs import find_runs
+from act_iace.analysis.stats import holm, mcnemar_exact_p
 
 MODELS = ("act", "iace_single", "iace_split", "noiace_single", "noiace_split")
 STAGES = {"handover_can": ("grasp", "place"), "hit_hammer": ("grasp", "hit"), "lift_board": ("grasp", "lift"),

@@ -1,8 +1,8 @@
 """The spread between training seeds: each model against itself trained on another seed, episode by episode.
 
-    python -m act_iace.evaluation.seed_spread results/cpu [--mode chunk25] [--train-seeds 0,1]
+    python -m act_iace.analysis.seed_spread results/cpu [--mode chunk25] [--train-seeds 0,1]
         [--alpha 0.05] [--format md|json]
-    python -m act_iace.evaluation.seed_spread results/cpu --mode chunk25,ensemble --format brief
+    python -m act_iace.analysis.seed_spread results/cpu --mode chunk25,ensemble --format brief
 
 `paired` and `claims` compare two models with episodes as the unit, so the variance that comes from the
 training seed is in neither their intervals nor their p-values. This measures it. For every (task, model)
@@ -28,10 +28,10 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from itertools import combinations
 
-from act_iace.evaluation.paired import index_results, outcomes
-from act_iace.evaluation.runs import EvalResult, RunRecord, load_sources, parse_sources, parse_train_seeds
-from act_iace.evaluation.stats import mcnemar_exact_p, paired_difference_interval
-from act_iace.evaluation.table import MODEL_ORDER, TASK_ORDER, execution_label, mode_title, ordered
+from act_iace.analysis.paired import index_results, outcomes
+from act_iace.analysis.runs import EvalResult, RunRecord, load_sources, parse_sources, parse_train_seeds
+from act_iace.analysis.stats import mcnemar_exact_p, paired_difference_interval
+from act_iace.analysis.table import MODEL_ORDER, TASK_ORDER, execution_label, mode_title, ordered
 from act_iace.user_errors import UserError, run_main
 
 
@@ -187,7 +187,7 @@ FORMATTERS = {"md": to_markdown, "json": to_json}
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(
-        prog="python -m act_iace.evaluation.seed_spread", description=__doc__.splitlines()[0]
+        prog="python -m act_iace.analysis.seed_spread", description=__doc__.splitlines()[0]
     )
     ap.add_argument("results", nargs="+", help="directories of run directories; LABEL=DIR names a variant "
                     "(its models become <model>[LABEL])")  # fmt: skip

@@ -1,4 +1,5 @@
-"""Figures for the results notebook: success bars with Wilson error bars, and IACE attention maps."""
+"""Figures of the results: success bars with Wilson error bars (the IACE attention figure is
+`act_iace.evaluation.attention.attention_figure`)."""
 
 from __future__ import annotations
 
@@ -6,8 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from act_iace.evaluation.attention import SEGMENTS, IACEAttention
-from act_iace.evaluation.table import ResultsTable
+from act_iace.analysis.table import ResultsTable
 
 
 def success_bars(table: ResultsTable, column: str = "last", axes: Any = None) -> Any:
@@ -40,34 +40,3 @@ def success_bars(table: ResultsTable, column: str = "last", axes: Any = None) ->
         ax.set_ylim(0, 105)
     axes[0].set_ylabel("success (%)")
     return axes
-
-
-def attention_figure(att: IACEAttention, layer: int = -1) -> Any:
-    """Token-by-token IACE attention (segment boundaries drawn) and the 3x3 segment-mass matrix."""
-    import matplotlib.pyplot as plt
-
-    fig, (a0, a1) = plt.subplots(1, 2, figsize=(9, 4))
-    w = att.weights[layer]
-    im = a0.imshow(w, cmap="viridis")
-    for _, (_, stop) in list(att.bounds.items())[:-1]:
-        a0.axhline(stop - 0.5, color="w", lw=1)
-        a0.axvline(stop - 0.5, color="w", lw=1)
-    ticks = [(a + b - 1) / 2 for a, b in att.bounds.values()]
-    a0.set_xticks(ticks, SEGMENTS)
-    a0.set_yticks(ticks, SEGMENTS)
-    a0.set_xlabel("key token")
-    a0.set_ylabel("query token")
-    a0.set_title(f"IACE layer {layer % len(att.weights)} attention")
-    fig.colorbar(im, ax=a0, fraction=0.046)
-    mass = att.segment_mass(layer)
-    a1.imshow(mass, cmap="magma", vmin=0, vmax=1)
-    for i in range(len(SEGMENTS)):
-        for j in range(len(SEGMENTS)):
-            a1.text(
-                j, i, f"{mass[i, j]:.2f}", ha="center", va="center", color="w" if mass[i, j] < 0.6 else "k"
-            )
-    a1.set_xticks(range(len(SEGMENTS)), SEGMENTS)
-    a1.set_yticks(range(len(SEGMENTS)), SEGMENTS)
-    a1.set_title("attention mass: query segment -> key segment")
-    fig.tight_layout()
-    return fig

@@ -1,6 +1,6 @@
 import pytest
 
-from act_iace.evaluation.stats import mcnemar_exact_p, paired_difference_interval, pool_seeds, wilson_interval
+from act_iace.analysis.stats import mcnemar_exact_p, paired_difference_interval, pool_seeds, wilson_interval
 
 
 @pytest.mark.parametrize(
@@ -95,7 +95,7 @@ def test_newcombe_paired_interval_edges():
 def test_wilson_agrees_with_statsmodels(s, n):
     from statsmodels.stats.proportion import proportion_confint
 
-    from act_iace.evaluation.stats import wilson_interval
+    from act_iace.analysis.stats import wilson_interval
 
     assert wilson_interval(s, n) == pytest.approx(proportion_confint(s, n, method="wilson"), abs=1e-12)
 
@@ -105,7 +105,7 @@ def test_sign_flip_exact_and_drawn():
 
     import numpy as np
 
-    from act_iace.evaluation.stats import EXACT_SIGN_FLIP_UNITS, sign_flip_p, smallest_sign_flip_p
+    from act_iace.analysis.stats import EXACT_SIGN_FLIP_UNITS, sign_flip_p, smallest_sign_flip_p
 
     d = np.array([0.3, 0.1, -0.2, 0.4, 0.25, -0.05, 0.15])
     means = [np.mean(np.array(sgn) * d) for sgn in itertools.product((1, -1), repeat=d.size)]

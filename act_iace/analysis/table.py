@@ -1,9 +1,9 @@
 """The paper-style results table (Table I): models x (task, stage), async tasks above sync ones.
 
-    python -m act_iace.evaluation.table outputs/ [--format md|latex|csv] [--out FILE] [--checkpoint best]
-    python -m act_iace.evaluation.table results/cpu --mode ensemble        # eval/eval_results_ensemble.json
-    python -m act_iace.evaluation.table results/cpu capmatch=results/cpu-capmatch   # a labelled variant
-    python -m act_iace.evaluation.table results/cpu --summary chunk25,ensemble [--capacity FILE]
+    python -m act_iace.analysis.table outputs/ [--format md|latex|csv] [--out FILE] [--checkpoint best]
+    python -m act_iace.analysis.table results/cpu --mode ensemble        # eval/eval_results_ensemble.json
+    python -m act_iace.analysis.table results/cpu capmatch=results/cpu-capmatch   # a labelled variant
+    python -m act_iace.analysis.table results/cpu --summary chunk25,ensemble [--capacity FILE]
 
 Cell = mean over training seeds of the per-seed success rate (%), with the Wilson 95% interval of the
 episode counts pooled over seeds. A cell with no evaluated run is shown as missing ("—"), never as 0.
@@ -11,7 +11,7 @@ episode counts pooled over seeds. A cell with no evaluated run is shown as missi
 the primary `eval/eval_results.json`. The caption names the execution the results record and the training
 precision of the runs (run.json `precision`: bf16 or fp32 depends on the CPU, so a grid run on several
 machines can mix them; the caption then names which runs used which). A directory
-given as `LABEL=DIR` shows its models as `<model>[LABEL]` rows (act_iace.evaluation.runs.load_sources).
+given as `LABEL=DIR` shows its models as `<model>[LABEL]` rows (act_iace.analysis.runs.load_sources).
 
 `--summary MODES` is the README's view: one row per model and, for each task and each mode (comma-separated
 tags), only the task's overall success (its last column), so several execution modes sit side by side. A
@@ -32,7 +32,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from act_iace.evaluation.runs import (
+from act_iace.analysis.runs import (
     EvalResult,
     RunRecord,
     base_model,
@@ -41,7 +41,7 @@ from act_iace.evaluation.runs import (
     parse_train_seeds,
     results_name,
 )
-from act_iace.evaluation.stats import CellStats, pool_seeds
+from act_iace.analysis.stats import CellStats, pool_seeds
 from act_iace.user_errors import UserError, run_main
 
 MODEL_ORDER = ("act", "iace_single", "iace_split", "noiace_single", "noiace_split")
@@ -138,7 +138,7 @@ def build_table(
     records: Sequence[RunRecord | EvalResult], checkpoint: str | None = None, mode: str | None = None
 ) -> ResultsTable:
     """Group results by (model, task) cell; problems (bad runs, duplicates, stage mismatch) are listed.
-    `mode` only labels the caption: the records were loaded with it (act_iace.evaluation.runs)."""
+    `mode` only labels the caption: the records were loaded with it (act_iace.analysis.runs)."""
     problems: list[str] = []
     results: list[tuple[str, EvalResult, str | None]] = []  # (path, result, run.json precision)
     for rec in records:
@@ -416,7 +416,7 @@ FORMATTERS = {"md": to_markdown, "latex": to_latex, "csv": to_csv}
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(
-        prog="python -m act_iace.evaluation.table", description=__doc__.splitlines()[0]
+        prog="python -m act_iace.analysis.table", description=__doc__.splitlines()[0]
     )
     ap.add_argument(
         "outputs",

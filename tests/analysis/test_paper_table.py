@@ -1,7 +1,7 @@
 import pytest
 
-from act_iace.evaluation.paper_table import build, main
-from act_iace.evaluation.runs import find_runs
+from act_iace.analysis.paper_table import build, main
+from act_iace.analysis.runs import find_runs
 
 KIND = {"hit_hammer": "async", "handover_can": "async", "lift_board": "sync", "transfer_cube": "anchor"}
 

@@ -2,9 +2,9 @@ import json
 
 import pytest
 
-from act_iace.evaluation.runs import find_runs
-from act_iace.evaluation.seed_spread import compare, main, summary
-from act_iace.evaluation.stats import mcnemar_exact_p, paired_difference_interval
+from act_iace.analysis.runs import find_runs
+from act_iace.analysis.seed_spread import compare, main, summary
+from act_iace.analysis.stats import mcnemar_exact_p, paired_difference_interval
 
 CHUNK = {"mode": "chunk", "chunk_steps": 25}
 

@@ -1,8 +1,8 @@
 """What a grid can decide with training runs as the unit: how far the training seed moves a model, whether
-the sign-flip test of `act_iace.evaluation.claims` keeps its level under that spread, and how many
+the sign-flip test of `act_iace.analysis.claims` keeps its level under that spread, and how many
 training runs a difference of a given size needs.
 
-    python -m act_iace.evaluation.seed_power results/cpu [--mode chunk25,ensemble] [--diff 8.5]
+    python -m act_iace.analysis.seed_power results/cpu [--mode chunk25,ensemble] [--diff 8.5]
         [--power 0.8] [--alpha 0.05] [--sims 400] [--format md|json]
 
 Three tables, per execution mode:
@@ -41,10 +41,10 @@ from itertools import combinations
 import numpy as np
 from scipy import stats
 
-from act_iace.evaluation.paired import index_results, outcomes
-from act_iace.evaluation.runs import RunRecord, load_sources, parse_sources
-from act_iace.evaluation.stats import mcnemar_exact_p
-from act_iace.evaluation.table import MODEL_ORDER, TASK_ORDER, mode_title
+from act_iace.analysis.paired import index_results, outcomes
+from act_iace.analysis.runs import RunRecord, load_sources, parse_sources
+from act_iace.analysis.stats import mcnemar_exact_p
+from act_iace.analysis.table import MODEL_ORDER, TASK_ORDER, mode_title
 from act_iace.user_errors import UserError, run_main
 
 UNITS = (3, 6, 12, 24)  # simulated grid sizes: 3 seeds of one task, ..., 3 seeds of eight tasks
@@ -252,7 +252,7 @@ def to_markdown(mode: str | None, rows: list[SpreadRow], tasks: list[TaskSpread]
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m act_iace.evaluation.seed_power",
+    ap = argparse.ArgumentParser(prog="python -m act_iace.analysis.seed_power",
                                  description=__doc__.splitlines()[0])  # fmt: skip
     ap.add_argument("results", nargs="+", help="directories of run directories")
     ap.add_argument("--mode", default=None, help="comma-separated modes (chunk25,ensemble); default primary")

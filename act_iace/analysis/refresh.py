@@ -1,12 +1,12 @@
 """Rebuild the generated blocks of markdown files from the committed results.
 
-    python -m act_iace.evaluation.refresh README.md docs/results.md           # rewrite stale blocks
-    python -m act_iace.evaluation.refresh README.md docs/results.md --check   # exit 1 if one is stale
+    python -m act_iace.analysis.refresh README.md docs/results.md           # rewrite stale blocks
+    python -m act_iace.analysis.refresh README.md docs/results.md --check   # exit 1 if one is stale
 
 A generated block is the lines between a begin marker naming the command that prints it and an end
 marker:
 
-    <!-- generated: python -m act_iace.evaluation.table results/cpu --summary chunk25,ensemble -->
+    <!-- generated: python -m act_iace.analysis.table results/cpu --summary chunk25,ensemble -->
 
     | model | ... |
 
@@ -37,7 +37,7 @@ from act_iace.atomic import atomic_write
 from act_iace.user_errors import UserError, run_main
 
 TOOLS = ("claims", "costs", "curves", "paired", "paper_table", "power", "seed_power", "seed_spread", "table")
-PREFIX = "act_iace.evaluation."
+PREFIX = "act_iace.analysis."
 BEGIN = re.compile(r"^<!-- generated: (?P<command>.*?) -->\s*$")
 END = "<!-- end generated -->"
 
@@ -91,7 +91,7 @@ def find_blocks(path: Path, lines: Sequence[str]) -> list[Block]:
 
 
 def tool_argv(block: Block) -> tuple[str, list[str]]:
-    """('table', [args...]) from `python -m act_iace.evaluation.table args...`."""
+    """('table', [args...]) from `python -m act_iace.analysis.table args...`."""
     try:
         words = shlex.split(block.command)
     except ValueError as e:
@@ -153,7 +153,7 @@ def refresh_file(path: Path, check: bool = False) -> list[Stale]:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(
-        prog="python -m act_iace.evaluation.refresh", description=__doc__.splitlines()[0]
+        prog="python -m act_iace.analysis.refresh", description=__doc__.splitlines()[0]
     )
     ap.add_argument("files", nargs="+", type=Path, help="markdown files holding generated blocks")
     ap.add_argument("--check", action="store_true", help="change nothing; exit 1 when a block is stale")
@@ -170,9 +170,7 @@ def main(argv: list[str] | None = None) -> int:
         if not args.check:
             print(f"{path}: {len(stale)} of {total} generated blocks rebuilt")
     if args.check and stale_any:
-        print(
-            f"run `python -m act_iace.evaluation.refresh {' '.join(map(str, args.files))}`", file=sys.stderr
-        )
+        print(f"run `python -m act_iace.analysis.refresh {' '.join(map(str, args.files))}`", file=sys.stderr)
         return 1
     return 0
 

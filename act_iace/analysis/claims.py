@@ -1,7 +1,7 @@
 """The paper's claims, tested with training runs as the unit: which hold, which the results contradict,
 and which the grid cannot decide.
 
-    python -m act_iace.evaluation.claims results/table [--mode chunk25,ensemble] [--alpha 0.05]
+    python -m act_iace.analysis.claims results/table [--mode chunk25,ensemble] [--alpha 0.05]
         [--format md|brief|json] [--train-seeds 0,1]
 
 The claims, in the paper's words (Motoda et al., Sec. IV), each a *claim set* of comparisons:
@@ -17,7 +17,7 @@ paper has none.
 
 **The unit is the training run.** A comparison of model M with a rival R has one unit per (task, training
 seed) that both have: the difference of the two runs' success rates over the evaluation episodes both ran,
-paired by evaluation seed (the pairs of `act_iace.evaluation.paired`). Its test is the exact two-sided
+paired by evaluation seed (the pairs of `act_iace.analysis.paired`). Its test is the exact two-sided
 sign-flip permutation test of the mean unit difference (`stats.sign_flip_p`), its interval Student's t
 interval over the units (`stats.mean_interval`); each unit weighs the same, whatever its task. With n
 units the test cannot reach a p below 2 / 2^n (0.25 with 3 seeds of one task), which every row shows.
@@ -43,10 +43,10 @@ import sys
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 
-from act_iace.evaluation.paired import PairedRow, compare
-from act_iace.evaluation.runs import RunRecord, load_sources, parse_sources, parse_train_seeds
-from act_iace.evaluation.stats import holm, mcnemar_exact_p, mean_interval, sign_flip_p, smallest_sign_flip_p
-from act_iace.evaluation.table import MODEL_ORDER, TASK_ORDER, mode_title, ordered
+from act_iace.analysis.paired import PairedRow, compare
+from act_iace.analysis.runs import RunRecord, load_sources, parse_sources, parse_train_seeds
+from act_iace.analysis.stats import holm, mcnemar_exact_p, mean_interval, sign_flip_p, smallest_sign_flip_p
+from act_iace.analysis.table import MODEL_ORDER, TASK_ORDER, mode_title, ordered
 from act_iace.user_errors import UserError, run_main
 
 CLAIMED_BEST = {"async": "iace_split", "sync": "iace_single"}
@@ -338,7 +338,7 @@ def to_brief(claims: list[Claim], modes: Sequence[str | None], alpha: float = 0.
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(
-        prog="python -m act_iace.evaluation.claims", description=__doc__.splitlines()[0]
+        prog="python -m act_iace.analysis.claims", description=__doc__.splitlines()[0]
     )
     ap.add_argument("results", nargs="+", help="directories of run directories")
     ap.add_argument("--mode", default=None,
