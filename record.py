@@ -12,9 +12,11 @@ import hydra
 from omegaconf import DictConfig, OmegaConf
 
 from act_iace.config import register_configs
+from act_iace.recording import register_record_schema
 from act_iace.user_errors import config_values, refuse_renamed_keys, run_main
 
 register_configs()  # conf/record.yaml extends the task schema
+register_record_schema()  # and RecordConfig's defaults
 RENAMED = {"image_size": "render_size"}  # old record.py keys, refused with a line that names the new one
 SIZES = "render_size=[H,W]: the size frames are rendered and recorded at; task.image_size: what a policy sees"
 

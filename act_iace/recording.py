@@ -24,7 +24,7 @@ import json
 import multiprocessing as mp
 import os
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import MISSING, asdict, dataclass, field, fields
 from pathlib import Path
 from queue import Empty
 
@@ -63,6 +63,23 @@ class RecordConfig:
         last = self.seed_start + self.num_episodes * (self.max_retries + 1)
         if last > EVAL_SEED_START:
             raise ValueError(f"seed_start/num_episodes: seeds would reach {last}, into the evaluation seeds")
+
+
+def register_record_schema() -> None:
+    """Store `record_schema` in Hydra's ConfigStore: RecordConfig's fields with their defaults, which
+    conf/record.yaml extends, so that it holds only what differs and `record.py --cfg job` shows every key.
+    A plain mapping, not a typed schema: RecordConfig checks the values (and a typed field would resolve
+    record.yaml's `${task...}` interpolations before the task is merged). `task` there is the task group's
+    node (record.py passes its name on); `render_kwargs` is for Python callers (act_iace.bench.sim).
+    Idempotent."""
+    from hydra.core.config_store import ConfigStore
+
+    node = {}
+    for f in fields(RecordConfig):
+        if f.name not in ("task", "render_kwargs"):
+            value = f.default_factory() if f.default is MISSING else f.default
+            node[f.name] = list(value) if isinstance(value, tuple) else value
+    ConfigStore.instance().store(name="record_schema", node=node)
 
 
 def episode_path(out_dir: str | Path, i: int) -> Path:

@@ -1,10 +1,11 @@
 # Top-level config: `python train.py model=<name> task=<name> train=<profile> [key=value ...]`.
-# One name is the YAML file, the registry key and the run-directory tag (STYLE rule 1).
+# One name is the YAML file, the registry key and the run-directory tag (CONTRIBUTING.md §3).
 defaults:
   - schema/model   # the dataclass schemas (act_iace.config.register_configs): YAMLs hold only differences
   - schema/task
   - schema/train
-  - model: act
+  - model: act          # the architecture (conf/model/<name>.yaml)
+  - model_size: cpu     # its size (conf/model_size/); train=paper and train=smoke pick their own
   - task: transfer_cube
   - train: cpu
   - eval: default
