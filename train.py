@@ -20,7 +20,7 @@ from act_iace.config import register_resolvers
 from act_iace.evaluation.rollout import EvalSettings, success_rate
 from act_iace.training import RunConfig, load_run_config, run
 from act_iace.training.hooks import TopKBySuccess
-from act_iace.user_errors import config_values, run_main
+from act_iace.user_errors import UserError, config_values, run_main
 
 register_resolvers()  # module level: joblib/submitit workers import this file to find `main`
 
@@ -49,6 +49,10 @@ def success_hooks(cfg: RunConfig) -> list[TopKBySuccess]:
         videos=0,
         seed_start=t.success_seed_start,
     )
+    try:  # now, not at the first checkpoint: a chunk_steps longer than this model's chunk
+        settings.execution.steps_per_query(cfg.model.chunk_size)
+    except UserError as e:
+        raise UserError(f"train.success_episodes: eval.{e}") from None
 
     def score(checkpoint_dir) -> float:
         successes, episodes = success_rate(checkpoint_dir, settings)

@@ -37,6 +37,7 @@ from pathlib import Path
 from typing import Any
 
 from act_iace.analysis.runs import load_run, parse_eval_results, results_name
+from act_iace.policy.execution import Execution
 from act_iace.user_errors import Stopped, UserError
 
 ACTIONS = ("skip", "export", "eval", "resume", "train")
@@ -44,12 +45,6 @@ RECORD, TRAIN, EVAL = "record.py", "train.py", "eval.py"  # the entry points a c
 # the small outputs a results directory keeps (DESIGN: results are data in the repository; never weights)
 RESULT_FILES = ("run.json", "config.yaml", "split.json", "norm_stats.json", "metrics.jsonl", "learn.json",
                 "learn.png", "eval/eval_results.json", "eval/eval_results_*.json")  # fmt: skip
-EXECUTION_MODES = ("chunk", "ensemble")  # eval.py's `mode` (act_iace.evaluation.rollout.MODES)
-
-
-def mode_tag(mode: str, chunk_steps: int | None) -> str:
-    """The name an execution mode's results are kept under: ``chunk25``, ``chunk``, ``ensemble``."""
-    return f"{mode}{chunk_steps}" if mode == "chunk" and chunk_steps else mode
 
 
 def export_results(run: Path, dest: Path) -> list[Path]:
@@ -66,47 +61,42 @@ def export_results(run: Path, dest: Path) -> list[Path]:
 
 @dataclass(frozen=True)
 class EvalMode:
-    """One evaluation of eval.py: the execution mode, ``chunk`` with a new chunk every `chunk_steps` or
-    ``ensemble``, of the checkpoint's `weights`: ``raw``, or ``ema``, their average (tag ``<mode>_ema``)."""
+    """One evaluation of eval.py: an `Execution` (``chunk`` with a new chunk every `chunk_steps`, or
+    ``ensemble``) of the checkpoint's `weights`: ``raw``, or ``ema``, their average (tag ``<mode>_ema``)."""
 
-    mode: str
-    chunk_steps: int | None = None
+    execution: Execution
     weights: str = "raw"
 
     @classmethod
     def parse(cls, text: str) -> EvalMode:
-        """``chunk:25`` | ``chunk`` (whole chunks) | ``ensemble`` (the eval profile's k)."""
-        name, _, steps = str(text).strip().partition(":")
-        if name not in EXECUTION_MODES or (steps and name != "chunk"):
-            raise UserError(f"eval_modes: {text!r} is not chunk[:steps] or ensemble")
+        """`Execution.parse`: ``chunk:25`` | ``chunk`` (whole chunks) | ``ensemble`` (the profile's k)."""
         try:
-            chunk_steps = int(steps) if steps else None
-        except ValueError:
-            raise UserError(f"eval_modes: {text!r}: chunk steps must be an integer") from None
-        if chunk_steps is not None and chunk_steps < 1:
-            raise UserError(f"eval_modes: {text!r}: chunk steps must be >= 1")
-        return cls(name, chunk_steps)
+            return cls(Execution.parse(text))
+        except UserError as e:
+            raise UserError(f"eval_modes: {e}") from None
 
     @property
     def tag(self) -> str:
-        tag = mode_tag(self.mode, self.chunk_steps)
+        tag = self.execution.tag
         return tag if self.weights == "raw" else f"{tag}_{self.weights}"
 
     def overrides(self) -> list[str]:
+        """eval.py's keys for this evaluation; an ensemble keeps the eval profile's k."""
         weights = [] if self.weights == "raw" else [f"weights={self.weights}"]
-        if self.mode == "chunk":
-            return ["mode=chunk", f"chunk_steps={self.chunk_steps or 'null'}", *weights]
+        if self.execution.mode == "chunk":
+            return ["mode=chunk", f"chunk_steps={self.execution.chunk_steps or 'null'}", *weights]
         return ["mode=ensemble", *weights]
 
     def matches(self, doc: dict[str, Any]) -> bool:
-        """Whether an eval_results.json document was executed in this mode, of these weights (a document
-        older than the `weights` field is of the raw weights)."""
+        """Whether an eval_results.json document was executed in this mode (its execution's tag: an
+        ensemble of any k), of these weights (a document older than the `weights` field is of the raw
+        weights)."""
         if doc.get("weights", "raw") != self.weights:
             return False
-        ex = doc.get("execution") or {}
-        if ex.get("mode") != self.mode:
+        try:
+            return Execution.from_dict(doc.get("execution")).tag == self.execution.tag
+        except UserError:
             return False
-        return self.mode != "chunk" or ex.get("chunk_steps") == self.chunk_steps
 
 
 @dataclass(frozen=True)

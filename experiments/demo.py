@@ -92,7 +92,9 @@ def main(argv: list[str] | None = None) -> int:
         "train.epochs=100000", f"train.val_every_steps={max(1, steps // 5)}",
         f"train.ckpt_every_steps={max(1, steps // 5)}", f"train.log_every_steps={max(1, steps // 10)}",
     ]  # fmt: skip
-    evaluate = ["eval=quick", f"episodes={args.eval_episodes}", f"workers={args.workers}", "videos=2"]
+    # train=smoke predicts chunks of 8 steps: play them whole (the profile's 25 is longer than one)
+    evaluate = ["eval=quick", "chunk_steps=null", f"episodes={args.eval_episodes}", f"workers={args.workers}",
+                "videos=2"]  # fmt: skip
     for model in args.model.split(","):
         print(f"\n== [{time.time() - t0:6.0f} s] train + evaluate {model}", flush=True)
         run_cell(Cell(model, args.task, 0, outputs, train, evaluate), REPO_ROOT)

@@ -178,7 +178,7 @@ def eval_cmd(p: Plan) -> list[str]:
         f"device={'cpu' if p.dry else 'cuda'}",
         "fresh=true",
     ]
-    return cmd + (["max_steps=5"] if p.dry else [])
+    return cmd + (["max_steps=5", "chunk_steps=null"] if p.dry else [])  # dry: TINY_MODEL's chunk of 8, whole
 
 
 def run_phase(name: str, cmd: list[str], limit_s: float, log_dir: Path) -> dict[str, Any]:

@@ -29,34 +29,33 @@ import sys
 import time
 from pathlib import Path
 
-from cells import export_results, mode_tag  # experiments/cells.py (this folder): one definition
+from cells import export_results  # experiments/cells.py (this folder): one definition
 
+from act_iace.analysis.stats import wilson_interval
 from act_iace.atomic import atomic_write_json
 from act_iace.evaluation.rollout import EvalSettings, success_rate
-from act_iace.analysis.stats import wilson_interval
+from act_iace.policy import Execution
 from act_iace.training.trainer import SNAPSHOT_FILE
 from act_iace.user_errors import UserError, run_main
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 
 
-def parse_modes(text: str) -> list[tuple[str, int | None, int | None]]:
-    """ "chunk:25,ensemble@50" -> [("chunk", 25, None), ("ensemble", None, 50)].
+def parse_modes(text: str) -> list[tuple[Execution, int | None]]:
+    """ "chunk:25,ensemble@50" -> [(Execution("chunk", chunk_steps=25), None), (Execution("ensemble"), 50)].
 
-    `@N` evaluates that mode on N episodes instead of `--final-episodes` (the first N of the same seeds).
+    Each mode is `Execution.parse`'s spelling; `@N` evaluates it on N episodes instead of
+    `--final-episodes` (the first N of the same seeds).
     """
     modes = []
     for item in filter(None, (s.strip() for s in text.split(","))):
-        spec, _, episodes = item.partition("@")
-        name, _, steps = spec.partition(":")
-        if name not in ("chunk", "ensemble"):
-            raise UserError(
-                f"--final-modes: unknown mode {name!r} (chunk[:N][@episodes], ensemble[@episodes])"
-            )
+        spec, at, episodes = item.partition("@")
+        if at and not (episodes.isdigit() and int(episodes) > 0):
+            raise UserError(f"--final-modes: {item!r}: episodes after '@' must be a positive integer")
         try:
-            modes.append((name, int(steps) if steps else None, int(episodes) if episodes else None))
-        except ValueError:
-            raise UserError(f"--final-modes: {item!r} is not mode[:chunk_steps][@episodes]") from None
+            modes.append((Execution.parse(spec), int(episodes) if at else None))
+        except UserError as e:
+            raise UserError(f"--final-modes: {e} (mode[:chunk_steps][@episodes])") from None
     return modes
 
 
@@ -86,17 +85,16 @@ def snapshots(out: Path) -> list[tuple[int, float, Path]]:
     return found
 
 
-def final_eval(args: argparse.Namespace, mode: str, chunk_steps: int | None, episodes: int | None) -> dict:
+def final_eval(args: argparse.Namespace, execution: Execution, episodes: int | None) -> dict:
     """`eval.py` on checkpoints/last in one execution mode; results kept per mode."""
-    tag = mode_tag(mode, chunk_steps)
-    kept = args.out / "eval" / f"eval_results_{tag}.json"
+    kept = args.out / "eval" / f"eval_results_{execution.tag}.json"
     if kept.is_file():
         return json.loads(kept.read_text())
     cmd = [sys.executable, str(REPO_ROOT / "eval.py"), f"run_dir={args.out}", "checkpoint=last"]
-    cmd += [f"episodes={episodes or args.final_episodes}", f"mode={mode}", f"workers={args.workers}"]
-    cmd += ["videos=2", "fresh=true"]
-    if chunk_steps:
-        cmd.append(f"chunk_steps={chunk_steps}")
+    cmd += [f"episodes={episodes or args.final_episodes}", f"mode={execution.mode}"]
+    cmd += [f"workers={args.workers}", "videos=2", "fresh=true"]
+    if execution.mode == "chunk":  # null: whole chunks, not the profile's chunk_steps
+        cmd.append(f"chunk_steps={execution.chunk_steps or 'null'}")
     print("+", " ".join(cmd), file=sys.stderr, flush=True)
     subprocess.run(cmd, check=True, cwd=REPO_ROOT, stdout=subprocess.DEVNULL)
     shutil.copyfile(args.out / "eval" / "eval_results.json", kept)
@@ -161,6 +159,7 @@ def main(argv: list[str] | None = None) -> int:
     if not snaps:
         raise UserError(f"{args.out}/checkpoints: no step_* snapshots were kept")
     settings = dict(mode=args.mode, chunk_steps=args.chunk_steps if args.mode == "chunk" else None)
+    curve_tag = EvalSettings(**settings).execution.tag
     for step, wall, path in snaps[:-1]:
         if step in have:
             continue
@@ -169,22 +168,21 @@ def main(argv: list[str] | None = None) -> int:
         ok, n = success_rate(path, snapshot_settings)
         lo, hi = wilson_interval(ok, n)
         row = {"wall_s": wall, "steps": step, "success": ok / n, "ci_low": lo, "ci_high": hi, "episodes": n}
-        row.update(mode=mode_tag(args.mode, settings["chunk_steps"]))
+        row.update(mode=curve_tag)
         row["eval_s"] = round(time.perf_counter() - t0, 1)
         done["rows"].append(row)
         atomic_write_json(store, done, indent=1)
     step, wall, _ = snaps[-1]
     finals = {}
-    for mode, chunk_steps, episodes in modes:
-        res = final_eval(args, mode, chunk_steps, episodes)
+    for execution, episodes in modes:
+        res = final_eval(args, execution, episodes)
         ok, n = res["successes"], res["episodes"]
         lo, hi = wilson_interval(ok, n)
-        finals[mode_tag(mode, chunk_steps)] = {
+        finals[execution.tag] = {
             "wall_s": wall, "steps": step, "success": ok / n, "ci_low": lo, "ci_high": hi, "episodes": n,
             "stage_successes": res["stage_successes"], "eval_s": res.get("wall_s"),
             "eval_seeds": [res["eval_seeds"][0], res["eval_seeds"][-1]],
         }  # fmt: skip
-    curve_tag = mode_tag(args.mode, settings["chunk_steps"])
     rows = sorted(done["rows"], key=lambda r: r["steps"])
     if curve_tag in finals:
         rows.append({**{k: finals[curve_tag][k] for k in ("wall_s", "steps", "success", "ci_low", "ci_high")},
@@ -204,7 +202,7 @@ def main(argv: list[str] | None = None) -> int:
     atomic_write_json(store, done, indent=1)
     plot(rows, args.out / "learn.png", f"{args.model} / {args.task} ({curve_tag} execution)")
     if args.results is not None:
-        primary = args.out / "eval" / f"eval_results_{mode_tag(*modes[0][:2])}.json"
+        primary = args.out / "eval" / f"eval_results_{modes[0][0].tag}.json"
         shutil.copyfile(primary, args.out / "eval" / "eval_results.json")  # the table reads the first mode
         export_results(args.out, args.results)
     print(json.dumps(result))

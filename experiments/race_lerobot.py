@@ -46,18 +46,19 @@ class LeRobotPolicyAdapter:
     (chunked or temporally ensembled) is act_iace.policy's, the same code that runs our policies.
     """
 
-    def __init__(self, pretrained: Path, cameras: list[str], mode: str, k: float, chunk_steps: int | None):
+    def __init__(self, pretrained: Path, cameras: list[str], execution: Any):
         from lerobot.policies.act.modeling_act import ACTPolicy
         from lerobot.policies.factory import make_pre_post_processors
 
-        from act_iace.policy import ExecutionConfig, TemporalEnsembler
+        from act_iace.policy import TemporalEnsembler
 
         self.policy = ACTPolicy.from_pretrained(str(pretrained)).eval()
         self.pre, self.post = make_pre_post_processors(self.policy.config, pretrained_path=str(pretrained))
         self.cameras, self.chunk_size = cameras, int(self.policy.config.chunk_size)
-        self.execution = ExecutionConfig(mode=mode, k=k, n_steps=chunk_steps)
+        self.execution = execution  # an act_iace.policy.Execution
+        self._steps_per_query = execution.steps_per_query(self.chunk_size)  # too long for the chunk: refused
         dim = int(self.policy.config.output_features["action"].shape[0])
-        self.ensembler = TemporalEnsembler(self.chunk_size, dim, k)
+        self.ensembler = TemporalEnsembler(self.chunk_size, dim, execution.k)
         self.reset()
 
     def reset(self) -> None:
@@ -77,11 +78,10 @@ class LeRobotPolicyAdapter:
             return self.post(chunk)[0]
 
     def select_action(self, obs: dict[str, Any]) -> np.ndarray:
-        ex = self.execution
-        n = 1 if ex.mode == "ensemble" else min(ex.n_steps or self.chunk_size, self.chunk_size)
+        n = self._steps_per_query
         if self._step % n == 0:
             self._chunk = self.predict_chunk(obs)
-        if ex.mode == "ensemble":
+        if self.execution.mode == "ensemble":
             self.ensembler.add(self._chunk)
             action = self.ensembler.pop()
         else:
@@ -103,14 +103,17 @@ def measured(cmd: list[str], log: Path) -> dict[str, Any]:
     return {"wall_s": round(time.perf_counter() - start, 2), "peak_rss_mb": round(usage.ru_maxrss / 1024, 1)}
 
 
-def evaluate(policy: Any, spec: Any, seeds: list[int], mode: str, max_steps: int | None) -> dict[str, Any]:
-    from act_iace.evaluation.rollout import EvalSettings, make_env, run_episode
+def evaluate(
+    policy: Any, spec: Any, seeds: list[int], execution: Any, max_steps: int | None
+) -> dict[str, Any]:
     from act_iace.analysis.stats import wilson_interval
+    from act_iace.evaluation.rollout import EvalSettings, make_env, run_episode
 
     settings = EvalSettings(
         episodes=len(seeds),
-        mode=mode,
-        chunk_steps=25 if mode == "chunk" else None,
+        mode=execution.mode,
+        k=execution.k,
+        chunk_steps=execution.chunk_steps,
         max_steps=max_steps,
         videos=0,
         workers=1,
@@ -145,6 +148,7 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
             "steps": 3,
             "episodes": 1,
             "max_steps": 4,
+            "executions": ["chunk", "ensemble"],  # whole chunks: 25 steps is longer than a chunk of 8
             "ours": ["train=smoke", "train.max_steps=3", "train.val_fraction=0.5"],
             "theirs": [
                 "--policy.dim_model=32",
@@ -164,6 +168,7 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
         "steps": args.steps,
         "episodes": args.episodes,
         "max_steps": None,
+        "executions": ["chunk:25", "ensemble"],
         "ours": ["train=cpu", f"train.max_steps={args.steps}"],
         "theirs": [
             "--policy.dim_model=256",
@@ -295,19 +300,19 @@ def main(argv: list[str] | None = None) -> int:
     import torch
 
     from act_iace.data.aloha import EVAL_SEED_START
-    from act_iace.policy import ExecutionConfig, Policy
+    from act_iace.policy import Execution, Policy
 
     torch.set_num_threads(2)
     seeds = list(range(EVAL_SEED_START, EVAL_SEED_START + cfg["episodes"]))
     pretrained = theirs_dir / "checkpoints" / "last" / "pretrained_model"
     results: dict[str, Any] = {"ours": {"train": ours, "eval": {}}, "lerobot": {"train": theirs, "eval": {}}}
-    for mode, label in (("chunk", "chunk25"), ("ensemble", "ensemble")):
-        ex = ExecutionConfig(mode=mode, k=0.01, n_steps=25 if mode == "chunk" else None)
+    for ex in map(Execution.parse, cfg["executions"]):
+        label = ex.tag
         mine = Policy.load(ours_dir / "checkpoints" / "last", map_location="cpu", execution=ex).eval()
         spec = mine.observation  # both see frames made as the training frames were (render, JPEG, resize)
-        results["ours"]["eval"][label] = evaluate(mine, spec, seeds, mode, cfg["max_steps"])
-        adapter = LeRobotPolicyAdapter(pretrained, CAMS, mode, 0.01, 25 if mode == "chunk" else None)
-        results["lerobot"]["eval"][label] = evaluate(adapter, spec, seeds, mode, cfg["max_steps"])
+        results["ours"]["eval"][label] = evaluate(mine, spec, seeds, ex, cfg["max_steps"])
+        adapter = LeRobotPolicyAdapter(pretrained, CAMS, ex)
+        results["lerobot"]["eval"][label] = evaluate(adapter, spec, seeds, ex, cfg["max_steps"])
         print(label, {k: v["eval"][label]["success_pct"] for k, v in results.items()}, flush=True)
     import lerobot
 

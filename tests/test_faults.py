@@ -36,7 +36,8 @@ RECORD = ["record.py", "task=transfer_cube", "num_episodes=4", "render_size=[24,
 TRAIN = ["train.py", "model=act", "task=transfer_cube", "train=smoke", "task.image_size=[24,32]",
          "train.epochs=null", "train.max_steps=12", "train.ckpt_every_steps=3",
          "train.val_every_steps=3"]  # fmt: skip
-EVAL = ["eval.py", "episodes=2", "workers=1", "max_steps=12", "videos=2", "threads=1"]
+# train=smoke predicts chunks of 8: played whole (the default profile's chunk_steps=25 is longer than one)
+EVAL = ["eval.py", "episodes=2", "workers=1", "max_steps=12", "videos=2", "threads=1", "chunk_steps=null"]
 
 
 def _env(kill_at: str | None) -> dict[str, str]:

@@ -30,7 +30,7 @@ from act_iace.data.observation import ObservationSpec
 from act_iace.evaluation.latency import summarize_ms
 from act_iace.evaluation.rollout import EvalSettings, evaluate
 from act_iace.models import MODELS, ModelConfig
-from act_iace.policy import ExecutionConfig, Policy
+from act_iace.policy import PAPER_EXECUTION, Policy
 from aloha_spec import CAMERAS as ALOHA_CAMERAS
 
 CAMS4 = list(ALOHA_CAMERAS)
@@ -51,7 +51,7 @@ def _policy(name: str, config: str, device: str) -> tuple[Policy, list[str], tup
     kw, cams, hw = CONFIGS[config]
     cfg = ModelConfig(name=name, camera_names=cams, pretrained_backbone=False, **kw)
     return (
-        Policy(cfg, _stats(), ExecutionConfig("ensemble"), load_pretrained=False).to(device).eval(),
+        Policy(cfg, _stats(), PAPER_EXECUTION, load_pretrained=False).to(device).eval(),
         cams,
         hw,
     )
@@ -83,8 +83,9 @@ def _bench_checkpoint(root: Path, task: str, hw: tuple[int, int], source: tuple[
 
 
 def _timed_eval(checkpoint: Path, episodes: int, max_steps: int, workers: int) -> dict:
-    s = EvalSettings(episodes=episodes, workers=workers, videos=0, max_steps=max_steps, fresh=True,
-                     checkpoint=str(checkpoint))  # fmt: skip
+    # ensembling: a model query every step, the heaviest execution
+    s = EvalSettings(episodes=episodes, mode="ensemble", workers=workers, videos=0, max_steps=max_steps,
+                     fresh=True, checkpoint=str(checkpoint))  # fmt: skip
     t0 = time.perf_counter()
     res = evaluate(None, s, log=lambda *_: None)
     wall = time.perf_counter() - t0

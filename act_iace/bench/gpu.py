@@ -26,7 +26,7 @@ import torch
 from act_iace.bench.model import CAMERAS, CONFIGS, _batch, _stats
 from act_iace.models import MODELS, ModelConfig, count_parameters
 from act_iace.models.summary import model_summary
-from act_iace.policy import ExecutionConfig, Policy
+from act_iace.policy import PAPER_EXECUTION, Policy
 from act_iace.training.optim import OptimConfig, build_optimizer
 
 TINY = (dict(hidden_dim=32, dim_feedforward=64, nheads=2, enc_layers=1, local_enc_layers=1, iace_layers=1,
@@ -56,7 +56,7 @@ class _Subject:
 
     def __init__(self, cfg: ModelConfig, hw: tuple[int, int], batch: int, device: torch.device) -> None:
         torch.manual_seed(0)
-        self.policy = Policy(cfg, _stats(cfg.state_dim), ExecutionConfig(mode="ensemble")).to(device)
+        self.policy = Policy(cfg, _stats(cfg.state_dim), PAPER_EXECUTION).to(device)
         self.policy.model.backbone.to(memory_format=torch.channels_last)
         self.opt = build_optimizer(self.policy, OptimConfig())
         self.batch = _batch(cfg, hw, batch, device)

@@ -22,7 +22,7 @@ import torch
 
 from act_iace.data.normalize import NormStats
 from act_iace.models import MODELS, ModelConfig, count_parameters
-from act_iace.policy import ExecutionConfig, Policy
+from act_iace.policy import PAPER_EXECUTION, Policy
 from aloha_spec import CAMERAS as ALOHA_CAMERAS
 
 CAMERAS = list(ALOHA_CAMERAS)
@@ -60,7 +60,7 @@ class _Subject:
         overrides, hw = CONFIGS[config]
         cfg = ModelConfig(name=name, camera_names=CAMERAS, pretrained_backbone=False, **overrides)
         torch.manual_seed(0)
-        self.policy = Policy(cfg, _stats(cfg.state_dim), ExecutionConfig(mode="ensemble")).to(device)
+        self.policy = Policy(cfg, _stats(cfg.state_dim), PAPER_EXECUTION).to(device)
         self.opt = torch.optim.AdamW(self.policy.parameters(), lr=1e-5, weight_decay=1e-4)
         self.batch = _batch(cfg, hw, batch_size, device)
         self.obs = {"qpos": self.batch["qpos"][:1], "images": self.batch["images"][:1]}

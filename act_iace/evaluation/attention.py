@@ -111,7 +111,7 @@ def env_observations(checkpoint_dir: str | Path, seeds: list[int]) -> list[dict[
     """`env_observation` at each of ``seeds``, from one env (reset once per seed)."""
     # Import the policy stack (torchvision pulls in triton's LLVM) before any EGL/llvmpipe context
     # exists: the other order segfaults on Mesa machines (seen here with torch 2.14 + mujoco 3.8).
-    import act_iace.policy  # noqa: F401
+    import act_iace.policy.policy  # noqa: F401 (the package alone loads only the torch-free Execution)
     from act_iace.evaluation.checkpoints import load_target
     from act_iace.evaluation.rollout import make_env, policy_frames
 

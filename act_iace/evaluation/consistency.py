@@ -58,12 +58,13 @@ def chunk_consistency(chunks: np.ndarray, k: float, steps: slice) -> dict[str, f
     return out
 
 
-def record_chunks(policy: Any, env: Any, spec: Any, seed: int, chunk_steps: int) -> tuple[np.ndarray, bool]:
-    """One chunked episode at `seed`; returns (the normalised chunk predicted at every step, success)."""
+def record_chunks(policy: Any, env: Any, spec: Any, seed: int) -> tuple[np.ndarray, bool]:
+    """One episode at `seed` in the policy's (chunked) execution, querying the model every step; returns
+    (the normalised chunk predicted at every step, success)."""
     from act_iace.evaluation.rollout import _obs_batch, policy_frames
 
     chunks, success = [], False
-    chunk_steps = min(chunk_steps, policy.model_cfg.chunk_size)  # as ExecutionConfig caps it
+    chunk_steps = policy.execution.steps_per_query(policy.model_cfg.chunk_size)
     obs = env.reset(seed)
     for t in range(env.spec.episode_len // spec.stride):
         with torch.inference_mode():
@@ -82,19 +83,20 @@ def checkpoint_consistency(
     checkpoint_dir: str | Path, seeds: list[int], chunk_steps: int, k: float, early: int
 ) -> dict[str, Any]:
     """The measures of `chunk_consistency`, averaged over episodes, for the early steps and for all."""
-    import act_iace.policy  # noqa: F401 (before any EGL context: see attention.env_observations)
+    import act_iace.policy.policy  # noqa: F401 (before any EGL context: see attention.env_observations)
     from act_iace.evaluation.checkpoints import load_target
     from act_iace.evaluation.rollout import make_env
-    from act_iace.policy import Policy
+    from act_iace.policy import Execution, Policy
 
     spec = load_target(checkpoint_dir).observation
-    policy = Policy.load(checkpoint_dir).eval()
+    execution = Execution("chunk", chunk_steps=chunk_steps)  # longer than the model's chunk: refused here
+    policy = Policy.load(checkpoint_dir, execution=execution).eval()
     env = make_env(spec)
     rows: dict[str, list[dict[str, float]]] = {"early": [], "all": []}
     successes = 0
     try:
         for seed in seeds:
-            chunks, success = record_chunks(policy, env, spec, seed, chunk_steps)
+            chunks, success = record_chunks(policy, env, spec, seed)
             successes += success
             rows["early"].append(chunk_consistency(chunks, k, slice(0, early)))
             rows["all"].append(chunk_consistency(chunks, k, slice(None)))

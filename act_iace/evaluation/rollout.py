@@ -30,18 +30,22 @@ from act_iace.evaluation.checkpoints import WEIGHTS, EvalTarget, checkpoint_dir,
 from act_iace.evaluation.latency import summarize_ms
 from act_iace.evaluation.video import tile_frames, write_mp4
 from act_iace.kill_points import kill_point
-
-MODES = ("ensemble", "chunk")  # the names of act_iace.policy.ExecutionConfig
+from act_iace.policy import Execution, check_execution
+from act_iace.user_errors import UserError
 
 
 @dataclass
 class EvalSettings:
-    """How to evaluate; the fields of ``conf/eval/*.yaml``."""
+    """How to evaluate; the fields of ``conf/eval/*.yaml``, whose ``default.yaml`` states these defaults.
+
+    `mode`, `k` and `chunk_steps` are an `Execution`'s fields (`execution`), flat as eval.py's keys and
+    as every eval_results.json's "settings" record them. A profile that ensembles inherits the default's
+    `chunk_steps`: ensembling ignores it (it is still checked)."""
 
     episodes: int = 25
-    mode: str = "ensemble"
+    mode: str = "chunk"
     k: float = 0.01
-    chunk_steps: int | None = None
+    chunk_steps: int | None = 25
     workers: int = 2
     threads: int = 1
     videos: int = 2
@@ -57,18 +61,24 @@ class EvalSettings:
             v = getattr(self, key)
             if not isinstance(v, int) or isinstance(v, bool) or v < 1:
                 raise ValueError(f"eval.{key}: must be a positive integer, got {v!r}")
-        if self.mode not in MODES:
-            raise ValueError(f"eval.mode: unknown {self.mode!r}; known: {', '.join(MODES)}")
+        try:
+            self.execution  # noqa: B018 (validates mode, k and chunk_steps)
+            if self.mode != "chunk":
+                Execution("chunk", self.k, self.chunk_steps)  # the ignored chunk_steps is a valid one too
+        except UserError as e:
+            raise UserError(f"eval.{e}") from None
         if self.weights not in WEIGHTS:
             raise ValueError(f"eval.weights: unknown {self.weights!r}; known: {', '.join(WEIGHTS)}")
-        if self.k < 0:
-            raise ValueError(f"eval.k: must be >= 0, got {self.k!r}")
-        for key in ("chunk_steps", "max_steps"):
-            v = getattr(self, key)
-            if v is not None and (not isinstance(v, int) or v < 1):
-                raise ValueError(f"eval.{key}: must be null or a positive integer, got {v!r}")
+        v = self.max_steps
+        if v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < 1):
+            raise ValueError(f"eval.max_steps: must be null or a positive integer, got {v!r}")
         if self.videos < 0 or self.seed_start < 0:
             raise ValueError("eval.videos and eval.seed_start: must be >= 0")
+
+    @property
+    def execution(self) -> Execution:
+        """The execution these settings run (an ensemble without the `chunk_steps` it ignores)."""
+        return Execution(self.mode, self.k, self.chunk_steps if self.mode == "chunk" else None)
 
     def fingerprint(self) -> dict[str, Any]:
         """What makes two episode records comparable (resume only mixes equal fingerprints)."""
@@ -76,12 +86,6 @@ class EvalSettings:
         # weights only when averaged: the records of evaluations older than that key stay resumable
         keys += ("weights",) if self.weights != "raw" else ()
         return {k: getattr(self, k) for k in keys}
-
-
-def execution_record(s: EvalSettings) -> dict[str, Any]:
-    if s.mode == "ensemble":
-        return {"mode": "ensemble", "k": s.k}
-    return {"mode": "chunk", "chunk_steps": s.chunk_steps}
 
 
 def eval_seeds(settings: EvalSettings, train_seeds: set[int]) -> list[int]:
@@ -165,11 +169,11 @@ def run_episode(
 
 
 def load_policy(checkpoint_dir: Path, settings: EvalSettings) -> Any:
-    """The checkpoint's policy with this evaluation's execution mode, in eval mode on its device."""
-    from act_iace.policy import ExecutionConfig, Policy
+    """The checkpoint's policy with this evaluation's execution mode, in eval mode on its device (a
+    `chunk_steps` longer than its chunk: UserError)."""
+    from act_iace.policy import Policy
 
-    ex = ExecutionConfig(mode=settings.mode, k=settings.k, n_steps=settings.chunk_steps)
-    return Policy.load(checkpoint_dir, map_location=settings.device, execution=ex).eval()
+    return Policy.load(checkpoint_dir, map_location=settings.device, execution=settings.execution).eval()
 
 
 def _open_episode_runner(target: EvalTarget, settings: EvalSettings) -> tuple[Any, Any]:
@@ -235,8 +239,9 @@ def _append(path: Path, rec: dict[str, Any]) -> None:
 def evaluate(run_dir: str | Path | None, settings: EvalSettings, log: Any = print) -> dict[str, Any]:
     """Evaluate `settings.checkpoint` (a name in `run_dir`, or a directory); returns (and writes) the
     ``eval_results.json`` document, into ``<run_dir>/eval/`` or, without a run, ``<checkpoint>/eval/``."""
-    # fail now, not in a worker
+    # fail now, not in a worker, and before anything is written
     target = load_target(checkpoint_dir(run_dir, settings.checkpoint, settings.weights))
+    check_execution(target.checkpoint_dir, settings.execution)
     spec = target.observation
     out = (target.checkpoint_dir if run_dir is None else Path(run_dir)) / "eval"
     out.mkdir(exist_ok=True)
@@ -287,6 +292,7 @@ def success_rate(checkpoint: str | Path, settings: EvalSettings) -> tuple[int, i
     no videos; the caller keeps the score.
     """
     target = load_target(checkpoint)
+    check_execution(target.checkpoint_dir, settings.execution)  # here in one line, not in a worker
     seeds = eval_seeds(settings, target.demo_seeds or set())
     recs: dict[int, dict[str, Any]] = {}
     jobs = [(s, None) for s in seeds]
@@ -352,7 +358,7 @@ def summarize(target: EvalTarget, settings: EvalSettings, seeds: list[int], done
         "per_episode_success": [int(bool(r["success"])) for r in recs],
         "per_episode_stages": [sum(bool(r["stages"][st]) for st in stages) for r in recs],
         "train_seeds_checked": target.demo_seeds is not None,
-        "execution": execution_record(settings),
+        "execution": settings.execution.to_dict(),
         "policy_hz": target.observation.policy_hz,
         "observation": target.observation.to_dict(),
         "latency_ms": summarize_ms(latencies),

@@ -12,10 +12,8 @@ exponential moving average of its weights as a policy checkpoint of its own, `<c
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import os
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -29,6 +27,7 @@ from act_iace.atomic import atomic_write, atomic_write_text
 from act_iace.data.normalize import NormStats
 from act_iace.data.observation import ObservationSpec
 from act_iace.models import ModelConfig, build_model, gaussian_kl, masked_l1
+from act_iace.policy.execution import PAPER_EXECUTION, Execution
 from act_iace.policy.temporal_ensemble import TemporalEnsembler
 from act_iace.user_errors import UserError
 
@@ -67,26 +66,6 @@ def split_state(state: dict[str, torch.Tensor], max_bytes: int | None) -> list[d
     return shards
 
 
-@dataclass
-class ExecutionConfig:
-    """How `select_action` turns chunks into one action per control step.
-
-    mode "ensemble": query every step, temporal ensembling with weights exp(-k * i), i = 0 oldest.
-    mode "chunk": query every `n_steps` steps and play the chunk open loop; `n_steps` is capped at the
-    chunk size (None: the whole chunk), so one setting (e.g. 25) serves models with any chunk size.
-    """
-
-    mode: str = "ensemble"
-    k: float = 0.01
-    n_steps: int | None = None
-
-    def __post_init__(self) -> None:
-        if self.mode not in ("ensemble", "chunk"):
-            raise ValueError(f"ExecutionConfig.mode: unknown {self.mode!r}; known: ensemble, chunk")
-        if self.n_steps is not None and self.n_steps < 1:
-            raise ValueError(f"ExecutionConfig.n_steps: must be >= 1, got {self.n_steps}")
-
-
 def _as_tensor(x: Any, device: torch.device) -> torch.Tensor:
     return torch.as_tensor(np.asarray(x) if not isinstance(x, torch.Tensor) else x, device=device)
 
@@ -96,7 +75,7 @@ class Policy(nn.Module):
         self,
         model_cfg: ModelConfig,
         norm_stats: NormStats,
-        execution: ExecutionConfig | None = None,
+        execution: Execution | None = None,
         load_pretrained: bool = True,
         observation: ObservationSpec | None = None,
         trained_on: dict[str, Any] | None = None,
@@ -104,7 +83,9 @@ class Policy(nn.Module):
         super().__init__()
         self.model_cfg = model_cfg
         self.norm_stats = norm_stats
-        self.execution = execution or ExecutionConfig()
+        self.execution = execution or PAPER_EXECUTION
+        # refused here, not capped: a chunk_steps longer than the model's chunk is one line at load
+        self._steps_per_query = self.execution.steps_per_query(model_cfg.chunk_size)
         # None only for a checkpoint written before specs existed (evaluation then asks for its run)
         self.observation = observation
         self.trained_on = dict(trained_on or {})  # {"seed": training seed, "demo_seeds": [env seeds]}
@@ -189,12 +170,7 @@ class Policy(nn.Module):
 
     def select_action(self, obs: dict[str, Any]) -> np.ndarray:
         """One observation (batch of 1) -> the action (D,) float32 to execute now, in raw units."""
-        ex = self.execution
-        n = (
-            1
-            if ex.mode == "ensemble"
-            else min(ex.n_steps or self.model_cfg.chunk_size, self.model_cfg.chunk_size)
-        )
+        ensemble, n = self.execution.mode == "ensemble", self._steps_per_query
         if self._step % n == 0:
             chunk = self.predict_chunk(obs)
             if chunk.shape[0] != 1:
@@ -202,7 +178,7 @@ class Policy(nn.Module):
                     f"Policy.select_action: obs must hold one observation, got a batch of {chunk.shape[0]}"
                 )
             self._chunk = chunk[0]
-        if ex.mode == "ensemble":
+        if ensemble:
             self.ensembler.add(self._chunk)
             action = self.ensembler.pop()
         else:
@@ -255,7 +231,7 @@ class Policy(nn.Module):
             "format_version": FORMAT_VERSION,
             "model": self.model_cfg.to_dict(),
             "norm_stats": self.norm_stats.to_dict(),
-            "execution": dataclasses.asdict(self.execution),
+            "execution": self.execution.to_dict(),
             "observation": None if self.observation is None else self.observation.to_dict(),
             "trained_on": self.trained_on,
             "inference_only": bool(inference_only or self.inference_only),
@@ -275,10 +251,11 @@ class Policy(nn.Module):
         cls,
         directory: str | os.PathLike,
         map_location: str | torch.device = "cpu",
-        execution: ExecutionConfig | None = None,
+        execution: Execution | None = None,
     ) -> Policy:
-        """Rebuild from `save`; `execution` overrides the saved execution config. `policy.observation` is
-        the saved ObservationSpec (None in a checkpoint older than it)."""
+        """Rebuild from `save`; `execution` overrides the saved one (its `chunk_steps` must fit the saved
+        model's chunk: UserError). `policy.observation` is the saved ObservationSpec (None in a checkpoint
+        older than it)."""
         meta_path = Path(directory) / CONFIG_FILE
         meta = _read_meta(directory)
         names = weight_files(meta)
@@ -289,7 +266,11 @@ class Policy(nn.Module):
         except ValueError as e:
             raise UserError(f"{meta_path}: norm_stats: {e}") from None
         obs = _observation(meta, meta_path)
-        ex = execution or ExecutionConfig(**meta["execution"])
+        try:
+            ex = execution or Execution.from_dict(meta["execution"])
+            ex.steps_per_query(cfg.chunk_size)
+        except UserError as e:
+            raise UserError(f"{meta_path}: execution: {e}") from None
         policy = cls(cfg, stats, ex, False, obs, meta.get("trained_on"))
         policy.averaging = meta.get("averaging")
         checksum.verify(directory, meta.get("sha256"), meta_path)
@@ -342,6 +323,17 @@ def _read_meta(directory: str | os.PathLike) -> dict[str, Any]:
         if key not in meta:
             raise UserError(f"{meta_path}: {key}: missing")
     return meta
+
+
+def check_execution(directory: str | os.PathLike, execution: Execution) -> None:
+    """Refuse what `Policy.load(directory, execution=execution)` would refuse of `execution` (a
+    `chunk_steps` longer than the model's chunk), without building the model: no RNG draw, no weights."""
+    meta_path = Path(directory) / CONFIG_FILE
+    chunk_size = ModelConfig.from_dict(_read_meta(directory)["model"]).chunk_size
+    try:
+        execution.steps_per_query(chunk_size)
+    except UserError as e:
+        raise UserError(f"{meta_path}: execution: {e}") from None
 
 
 def _observation(meta: dict[str, Any], meta_path: Path) -> ObservationSpec | None:

@@ -3,5 +3,5 @@
 defaults:
   - default
   - _self_
-mode: ensemble
+mode: ensemble      # ignores the chunk_steps it inherits (the results record {"mode": "ensemble", "k": k})
 k: 0.01

@@ -32,7 +32,8 @@ def test_staleness_is_the_drift_between_query_times():
 
 def test_cli_runs_chunked_episodes_in_the_task_env(policy_run, capsys):
     ck = policy_run / "checkpoints" / "last"
-    assert consistency.main([str(ck), "--episodes", "1", "--early", "10", "--format", "json"]) == 0
+    argv = [str(ck), "--episodes", "1", "--early", "10", "--chunk-steps", "4", "--format", "json"]
+    assert consistency.main(argv) == 0  # the tiny policy's chunks are 4 long: played whole
     out = json.loads(capsys.readouterr().out)
     row = out["rows"][str(ck)]
     assert out["seeds"] == [100000, 100000] and row["episodes"] == 1
@@ -42,8 +43,9 @@ def test_cli_runs_chunked_episodes_in_the_task_env(policy_run, capsys):
 
 @pytest.mark.parametrize(
     "args, message",
-    [(["{ck}", "--episodes", "0"], "--episodes: must be >= 1"), (["{tmp}"], "not a checkpoint directory")],
-)
+    [(["{ck}", "--episodes", "0"], "--episodes: must be >= 1"), (["{tmp}"], "not a checkpoint directory"),
+     (["{ck}"], "execution: chunk_steps: 25 is longer than the model's chunk_size 4")],
+)  # fmt: skip
 def test_bad_input_is_one_line_and_exit_2(policy_run, tmp_path, args, message):
     argv = [a.format(ck=policy_run / "checkpoints" / "last", tmp=tmp_path) for a in args]
     p = subprocess.run([sys.executable, "-m", "act_iace.evaluation.consistency", *argv],

@@ -14,7 +14,7 @@ def test_flipped_byte_in_the_weights_is_refused(policy_run, workers):
     data = bytearray(weights.read_bytes())
     data[len(data) // 2] ^= 0x01
     weights.write_bytes(bytes(data))
-    settings = EvalSettings(episodes=2, max_steps=2, workers=workers, videos=0, threads=1)
+    settings = EvalSettings(episodes=2, mode="ensemble", max_steps=2, workers=workers, videos=0, threads=1)
     with pytest.raises(ChecksumError, match=rf"^{weights}: content hash mismatch"):
         evaluate(policy_run, settings, log=lambda *_: None)
     assert not (policy_run / "eval" / "eval_results.json").exists()

@@ -90,6 +90,18 @@ def test_bad_grid_values_are_one_line_errors(tmp_path):
     )
 
 
+def test_bad_final_modes_of_learn_py_are_one_line_errors_before_training(tmp_path):
+    """`--final-modes` is Execution.parse's spelling too (chunk:25 passes; the next item is refused)."""
+    cmd = [sys.executable, str(ROOT / "experiments" / "learn.py"), "--steps", "1", "--keep-every", "1",
+           "--out", str(tmp_path / "run"), "--final-modes", "chunk:25,ensemble@5,chunk25"]  # fmt: skip
+    r = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 2 and r.stderr.strip().splitlines() == [
+        "experiments/learn.py: error: --final-modes: 'chunk25' is not chunk[:steps] or ensemble "
+        "(mode[:chunk_steps][@episodes])"
+    ]
+    assert not (tmp_path / "run").exists()
+
+
 def test_a_missing_refresh_file_is_one_line_error_when_committing(tmp_path):
     r = _grid("commit=true", "refresh=[README.md,docs/nope.md]", "dry_run=true", cwd=tmp_path)
     assert r.returncode == 2, r.stderr[-2000:]

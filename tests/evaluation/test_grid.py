@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+from act_iace.policy import Execution
 from act_iace.user_errors import Stopped, UserError
 from experiments import cells
 from experiments.cells import (
@@ -24,7 +25,7 @@ from experiments.cells import (
     run_cell,
 )
 
-MODES = [EvalMode("chunk", 25), EvalMode("ensemble")]
+MODES = [EvalMode(Execution("chunk", chunk_steps=25)), EvalMode(Execution("ensemble"))]
 EXECUTION = {"chunk25": {"mode": "chunk", "chunk_steps": 25}, "ensemble": {"mode": "ensemble", "k": 0.01}}
 RUN = {"model": "act", "task": "lift_board", "seed": 0, "status": "complete", "started": "t0", "host": "h"}
 
@@ -352,10 +353,20 @@ def test_eval_mode_parsing():
         "chunk",
         "ensemble",
     ]
+    assert [EvalMode.parse(t) for t in ("chunk:25", "ensemble")] == MODES  # the spelling of the grid config
     assert EvalMode.parse("chunk").overrides() == ["mode=chunk", "chunk_steps=null"]  # not the profile's 25
     for bad in ("chunky", "ensemble:3", "chunk:x", "chunk:0"):
-        with pytest.raises(UserError, match="eval_modes"):
+        with pytest.raises(UserError, match=f"^eval_modes: '{bad}'"):
             EvalMode.parse(bad)
+
+
+def test_a_results_document_matches_the_mode_by_its_execution_tag():
+    chunk, ensemble = MODES
+    assert chunk.matches({"execution": {"mode": "chunk", "chunk_steps": 25}})
+    assert not chunk.matches({"execution": {"mode": "chunk", "chunk_steps": 24}})
+    assert not chunk.matches({"execution": {"mode": "chunk", "chunk_steps": None}})
+    assert ensemble.matches({"execution": {"mode": "ensemble", "k": 0.5}})  # any k: the tag is "ensemble"
+    assert not any(m.matches(doc) for m in MODES for doc in ({}, {"execution": {"mode": "chunked"}}))
 
 
 def test_a_stop_of_the_grid_is_passed_on_to_its_step_once_and_waited_for(tmp_path):

@@ -1,5 +1,6 @@
 """The grid end to end at toy sizes, through the real entry points: record 2 demos, train 6 smoke steps,
-evaluate 2 short episodes in both execution modes, export, rebuild the tables; a rerun skips."""
+evaluate 2 short episodes in both execution modes, export, rebuild the tables; a rerun skips. train=smoke
+predicts chunks of 8 steps, so the chunked mode is `chunk:4` (the default `chunk:25` is longer than one)."""
 
 import json
 import subprocess
@@ -19,23 +20,21 @@ def test_tiny_grid_end_to_end(tmp_path):
         "train=smoke", "demos=2", "episodes=2", "eval=quick", f"data={tmp_path / 'data'}",
         f"outputs={tmp_path / 'out'}", f"results={results}",
         'record_args=["render_size=[24,32]","workers=1"]',
-        'eval_overrides=["workers=1","videos=0","max_steps=5"]',
+        'eval_overrides=["workers=1","videos=0","max_steps=5"]', "eval_modes=[chunk:4,ensemble]",
     ]  # fmt: skip
     r = subprocess.run(grid, cwd=tmp_path, capture_output=True, text=True, timeout=1800)
     assert r.returncode == 0, (r.stdout[-3000:], r.stderr[-3000:])
     assert "grid act/transfer_cube/s0: train (record 2 of 2 demos" in r.stdout
     cell = results / "act_transfer_cube_s0"
     files = sorted(str(p.relative_to(cell)) for p in cell.rglob("*") if p.is_file())
-    assert files == ["config.yaml", "eval/eval_results.json", "eval/eval_results_chunk25.json",
+    assert files == ["config.yaml", "eval/eval_results.json", "eval/eval_results_chunk4.json",
                      "eval/eval_results_ensemble.json", "metrics.jsonl", "norm_stats.json", "run.json",
                      "split.json"]  # fmt: skip
-    docs = {
-        t: json.loads((cell / f"eval/eval_results_{t}.json").read_text()) for t in ("chunk25", "ensemble")
-    }
-    assert docs["chunk25"]["execution"] == {"mode": "chunk", "chunk_steps": 25}
+    docs = {t: json.loads((cell / f"eval/eval_results_{t}.json").read_text()) for t in ("chunk4", "ensemble")}
+    assert docs["chunk4"]["execution"] == {"mode": "chunk", "chunk_steps": 4}
     assert docs["ensemble"]["execution"]["mode"] == "ensemble"
     assert all(len(d["per_episode_success"]) == 2 and d["checkpoint"] == "last" for d in docs.values())
-    assert json.loads((cell / "eval/eval_results.json").read_text()) == docs["chunk25"]
+    assert json.loads((cell / "eval/eval_results.json").read_text()) == docs["chunk4"]
     assert (tmp_path / "out" / "act_transfer_cube_s0" / "checkpoints" / "last").is_dir()  # weights stay there
     table = [sys.executable, "-m", "act_iace.analysis.table", str(results), "--mode", "ensemble"]
     t = subprocess.run(table, cwd=ROOT, capture_output=True, text=True, timeout=300)

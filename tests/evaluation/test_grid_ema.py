@@ -8,12 +8,13 @@ from pathlib import Path
 
 import pytest
 
+from act_iace.policy import Execution
 from experiments import cells
 from experiments.cells import EvalMode, commands, plan, run_cell
 from tests.evaluation.test_grid import MODES, grid_cell, results_doc, write_cell_dir
 
 ROOT = Path(__file__).resolve().parents[2]
-EMA_MODES = [*MODES, *(EvalMode(m.mode, m.chunk_steps, "ema") for m in MODES)]
+EMA_MODES = [*MODES, *(EvalMode(m.execution, "ema") for m in MODES)]
 
 
 def ema_doc(tag: str, **kw) -> dict:
@@ -23,7 +24,7 @@ def ema_doc(tag: str, **kw) -> dict:
 
 
 def test_an_ema_mode_has_its_own_tag_command_and_results():
-    chunk, ens = EvalMode("chunk", 25, "ema"), EvalMode("ensemble", None, "ema")
+    chunk, ens = EvalMode(Execution.parse("chunk:25"), "ema"), EvalMode(Execution.parse("ensemble"), "ema")
     assert [chunk.tag, ens.tag] == ["chunk25_ema", "ensemble_ema"]
     assert chunk.overrides() == ["mode=chunk", "chunk_steps=25", "weights=ema"]
     assert MODES[0].overrides() == ["mode=chunk", "chunk_steps=25"]  # raw: the command line as before

@@ -14,7 +14,9 @@ ROOT = Path(__file__).resolve().parents[2]
 def test_results_notebook_runs(tmp_path, monkeypatch, make_run, make_policy_run):
     outputs = tmp_path / "outputs"
     run = make_policy_run(outputs)
-    evaluate(run, EvalSettings(episodes=1, max_steps=3, workers=1, videos=0), log=lambda *_: None)
+    evaluate(
+        run, EvalSettings(episodes=1, mode="ensemble", max_steps=3, workers=1, videos=0), log=lambda *_: None
+    )
     make_run(outputs, "act", "handover_can", 0, {"grasp": 20, "handover": 15, "place": 10})
     lifted = make_run(outputs, "act", "lift_board", 1, {"grasp": 3, "lift": 1}, kind="sync", episodes=5)
     rows = [{"step": 500, "val/l1": 0.2}, {"step": 1000, "val/l1": 0.1}]

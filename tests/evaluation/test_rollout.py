@@ -1,6 +1,7 @@
 """Evaluation end to end: a real tiny policy checkpoint rolled out in the real MuJoCo env."""
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -12,7 +13,8 @@ from act_iace.analysis.runs import load_run
 from act_iace.analysis.table import build_table, to_markdown
 from act_iace.evaluation.rollout import EvalSettings, evaluate
 
-SHORT = dict(max_steps=5, workers=1, videos=1, threads=1)
+# the tiny policy predicts chunks of 4: ensembled unless a test says otherwise (the default chunk_steps: 25)
+SHORT = dict(mode="ensemble", max_steps=5, workers=1, videos=1, threads=1)
 
 
 def _lines(run: Path) -> list[dict]:
@@ -46,7 +48,7 @@ def test_ensemble_eval_writes_results_video_and_resumes(policy_run):
 
 
 def test_chunk_mode_and_same_seed_same_episode(policy_run):
-    s = EvalSettings(episodes=1, mode="chunk", chunk_steps=2, fresh=True, **{**SHORT, "videos": 0})
+    s = EvalSettings(episodes=1, fresh=True, **{**SHORT, "mode": "chunk", "chunk_steps": 2, "videos": 0})
     a = evaluate(policy_run, s, log=lambda *_: None)
     first = _lines(policy_run)[0]
     b = evaluate(policy_run, s, log=lambda *_: None)
@@ -68,12 +70,27 @@ def test_eval_py_two_workers_from_a_checkpoint_alone(policy_run):
     (policy_run / "config.yaml").unlink()  # the checkpoint describes itself
     best = policy_run / "checkpoints" / "best"
     cmd = [sys.executable, "eval.py", f"checkpoint={best}", "episodes=3", "workers=2", "max_steps=4",
-           "videos=0", "mode=chunk"]  # fmt: skip
+           "videos=0", "mode=chunk", "chunk_steps=null"]  # fmt: skip
     out = subprocess.run(cmd, cwd=root, capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stderr[-2000:]
     res = json.loads((best / "eval" / "eval_results.json").read_text())
     assert res["episodes"] == 3 and res["settings"]["workers"] == 2 and res["task"] == "handover_can"
     assert sorted(r["seed"] for r in _lines(best)) == [100000, 100001, 100002]
+
+
+def test_eval_py_refuses_chunk_steps_longer_than_the_chunk_in_one_line_exit_2(policy_run):
+    """The tiny policy predicts chunks of 4; the default profile's chunk_steps is 25: refused, not capped,
+    before anything is written."""
+    root = Path(__file__).resolve().parents[2]
+    env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
+    cmd = [sys.executable, "eval.py", f"run_dir={policy_run}", "mode=chunk", "chunk_steps=25", "episodes=1"]
+    out = subprocess.run(cmd, cwd=root, env=env, capture_output=True, text=True, timeout=600)
+    assert out.returncode == 2, out.stderr[-2000:]
+    assert out.stderr.strip().splitlines() == [
+        f"eval.py: error: {policy_run / 'checkpoints/best/policy.json'}: execution: chunk_steps: 25 is "
+        "longer than the model's chunk_size 4; give chunk_steps <= 4, or null to play whole chunks"
+    ]
+    assert not any((policy_run / "eval" / name).exists() for name in ("episodes.jsonl", "eval_results.json"))
 
 
 def test_eval_from_a_checkpoint_dir_without_its_run(policy_run):
@@ -115,7 +132,7 @@ def test_success_rate_scores_any_checkpoint_and_writes_nothing(policy_run):
     from act_iace.evaluation.rollout import success_rate
 
     before = sorted(p.relative_to(policy_run) for p in policy_run.rglob("*"))
-    settings = EvalSettings(episodes=2, max_steps=3, workers=1, videos=0, seed_start=200000)
+    settings = EvalSettings(episodes=2, mode="ensemble", max_steps=3, workers=1, videos=0, seed_start=200000)
     successes, episodes = success_rate(policy_run / "checkpoints" / "last", settings)
     assert episodes == 2 and successes == 0  # an untrained policy, 3 steps: nothing to succeed at
     assert sorted(p.relative_to(policy_run) for p in policy_run.rglob("*")) == before

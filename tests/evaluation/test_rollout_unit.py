@@ -6,6 +6,7 @@ import pytest
 from act_iace.data.observation import ObservationSpec
 from act_iace.evaluation.checkpoints import EvalTarget, checkpoint_dir
 from act_iace.evaluation.rollout import EvalSettings, _read_episodes, eval_seeds, summarize
+from act_iace.policy import Execution
 
 
 def test_eval_seeds_skip_training_seeds():
@@ -17,11 +18,26 @@ def test_eval_seeds_skip_training_seeds():
 @pytest.mark.parametrize(
     "kw, msg",
     [({"episodes": 0}, "eval.episodes"), ({"mode": "chunked"}, "eval.mode: unknown 'chunked'"),
-     ({"chunk_steps": 0}, "eval.chunk_steps")],
+     ({"chunk_steps": 0}, "eval.chunk_steps: must be null or a positive integer, got 0"),
+     ({"mode": "ensemble", "chunk_steps": 0}, "eval.chunk_steps"), ({"k": -1}, "eval.k: must be a number"),
+     ({"max_steps": 0}, "eval.max_steps")],
 )  # fmt: skip
 def test_settings_validation(kw, msg):
     with pytest.raises(ValueError, match=msg):
         EvalSettings(**kw)
+
+
+def test_settings_default_is_the_default_profile_and_an_ensemble_ignores_chunk_steps():
+    """conf/eval/default.yaml states EvalSettings' defaults (chunked, a new chunk every 25 steps)."""
+    import yaml
+
+    profile = yaml.safe_load((Path(__file__).resolve().parents[2] / "conf/eval/default.yaml").read_text())
+    defaults = EvalSettings()
+    assert {key: getattr(defaults, key) for key in profile} == profile
+    assert defaults.execution == Execution("chunk", chunk_steps=25) and defaults.execution.tag == "chunk25"
+    inherited = EvalSettings(mode="ensemble")  # conf/eval/ensemble.yaml keeps the default's chunk_steps
+    assert inherited.chunk_steps == 25 and inherited.execution == Execution("ensemble", k=0.01)
+    assert inherited.fingerprint()["chunk_steps"] == 25  # as episode records have always had it
 
 
 def test_checkpoint_names_need_a_run_and_directories_a_policy(tmp_path):
@@ -47,7 +63,7 @@ def test_observation_spec_validates_and_round_trips():
 
 
 def test_resume_refuses_other_settings_and_summarizes(tmp_path):
-    s = EvalSettings(episodes=2)
+    s = EvalSettings(episodes=2, mode="ensemble")
     path = tmp_path / "episodes.jsonl"
     fp = s.fingerprint()
     recs = [{"seed": 100000 + i, "stages": {"grasp": True, "lift": i == 1}, "success": i == 1, "steps": 5,

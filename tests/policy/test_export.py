@@ -36,7 +36,7 @@ def fake_run(tmp_path, policy: Policy, code: dict | None = None):
 
 @pytest.mark.parametrize("name", list(MODELS))
 def test_export_drops_the_cvae_halves_the_weights_and_predicts_like_the_source(name, tmp_path) -> None:
-    policy = make_policy(name, mode="chunk", n_steps=3)
+    policy = make_policy(name, mode="chunk", chunk_steps=3)
     policy.eval()
     run = fake_run(tmp_path, policy, code={"commit": "abc", "dirty": False})
     prov = export_policy(run, tmp_path / "shipped", dtype="float16")
@@ -105,7 +105,7 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, monkeypatch) -> None
 
 
 def test_sharded_export_keeps_every_file_under_the_limit_and_loads_the_same(tmp_path) -> None:
-    policy = make_policy("iace_split", mode="chunk", n_steps=3)
+    policy = make_policy("iace_split", mode="chunk", chunk_steps=3)
     policy.eval()
     run = fake_run(tmp_path, policy)
     whole = export_policy(run, tmp_path / "whole", shard_mb=0)

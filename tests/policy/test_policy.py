@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -11,7 +12,15 @@ import torch
 from act_iace.data.normalize import NormStats
 from act_iace.models import MODELS
 from act_iace.models.config import tiny_config
-from act_iace.policy import CONFIG_FILE, WEIGHTS_FILE, ExecutionConfig, Policy, offline_temporal_ensemble
+from act_iace.policy import (
+    CONFIG_FILE,
+    WEIGHTS_FILE,
+    Execution,
+    Policy,
+    check_execution,
+    offline_temporal_ensemble,
+)
+from act_iace.user_errors import UserError
 
 D, K, N_CAM, H, W = 14, 6, 4, 32, 32
 
@@ -27,8 +36,10 @@ def norm_stats() -> NormStats:
 
 
 def make_policy(name: str, **execution) -> Policy:
+    """A tiny policy (chunk K); `execution`: Execution's fields (none: the paper's temporal ensembling)."""
     torch.manual_seed(0)
-    return Policy(tiny_config(name, chunk_size=K, dropout=0.1), norm_stats(), ExecutionConfig(**execution))
+    ex = Execution(**execution) if execution else None
+    return Policy(tiny_config(name, chunk_size=K, dropout=0.1), norm_stats(), ex)
 
 
 def batch(seed: int = 0, b: int = 2) -> dict[str, torch.Tensor]:
@@ -50,7 +61,7 @@ def obs(seed: int) -> dict[str, np.ndarray]:
 
 @pytest.mark.parametrize("name", list(MODELS))
 def test_save_load_round_trip_is_bit_equal(name: str, tmp_path) -> None:
-    policy = make_policy(name, mode="chunk", n_steps=3)
+    policy = make_policy(name, mode="chunk", chunk_steps=3)
     loss, _ = policy.compute_loss(batch())
     loss.backward()  # weights are still the init ones; round trip must hold for any state
     policy.save(tmp_path / "ckpt")
@@ -143,7 +154,7 @@ def test_select_action_ensembles_like_the_offline_formula(k: float) -> None:
 
 
 def test_chunked_execution_queries_every_n_steps() -> None:
-    policy = make_policy("act", mode="chunk", n_steps=4)
+    policy = make_policy("act", mode="chunk", chunk_steps=4)
     actions = [policy.select_action(obs(t)) for t in range(9)]
     for start in (0, 4, 8):
         chunk = policy.predict_chunk(obs(start))[0].numpy()
@@ -152,15 +163,37 @@ def test_chunked_execution_queries_every_n_steps() -> None:
     assert actions[0].shape == (D,) and actions[0].dtype == np.float32
 
 
-def test_execution_config_errors() -> None:
-    with pytest.raises(ValueError, match="ExecutionConfig.mode: unknown 'bogus'"):
-        ExecutionConfig(mode="bogus")
-    with pytest.raises(ValueError, match="ExecutionConfig.n_steps: must be >= 1"):
-        ExecutionConfig(mode="chunk", n_steps=0)
+def test_chunk_steps_longer_than_the_chunk_are_refused_not_capped(tmp_path) -> None:
+    message = r"^chunk_steps: 25 is longer than the model's chunk_size 6; give chunk_steps <= 6, or null"
+    with pytest.raises(UserError, match=message):
+        make_policy("act", mode="chunk", chunk_steps=25)
+    make_policy("act", mode="chunk", chunk_steps=K).save(tmp_path)  # the longest that fits
+    longer = "^" + re.escape(f"{tmp_path / CONFIG_FILE}: execution: chunk_steps: 7 is longer than")
+    with pytest.raises(UserError, match=longer):
+        Policy.load(tmp_path, execution=Execution("chunk", chunk_steps=K + 1))
+    with pytest.raises(UserError, match=longer):
+        check_execution(tmp_path, Execution("chunk", chunk_steps=K + 1))  # the same, without a model
+    check_execution(tmp_path, Execution("chunk", chunk_steps=K))
 
 
-def test_chunk_steps_longer_than_the_chunk_play_the_whole_chunk() -> None:
-    policy = make_policy("act", mode="chunk", n_steps=25).eval()  # chunk_size 6
+def test_a_policy_json_of_before_the_execution_type_loads(tmp_path) -> None:
+    """policy.json files written by ExecutionConfig hold every field, `n_steps` for `chunk_steps`."""
+    make_policy("act").save(tmp_path)
+    meta = json.loads((tmp_path / CONFIG_FILE).read_text())
+    assert meta["execution"] == {"mode": "ensemble", "k": 0.01}
+    for old, new in (
+        ({"mode": "chunk", "k": 0.02, "n_steps": 3}, Execution("chunk", 0.02, 3)),
+        ({"mode": "ensemble", "k": 0.01, "n_steps": None}, Execution("ensemble", 0.01)),
+    ):
+        (tmp_path / CONFIG_FILE).write_text(json.dumps({**meta, "execution": old}))
+        assert Policy.load(tmp_path).execution == new
+    (tmp_path / CONFIG_FILE).write_text(json.dumps({**meta, "execution": {"mode": "chunk", "steps": 3}}))
+    with pytest.raises(UserError, match=r"policy\.json: execution: unknown keys \['steps'\]"):
+        Policy.load(tmp_path)
+
+
+def test_whole_chunks_query_once_per_chunk() -> None:
+    policy = make_policy("act", mode="chunk").eval()  # chunk_steps None: the chunk size, 6
     calls = []
     real = policy.predict_chunk
     policy.predict_chunk = lambda obs: calls.append(1) or real(obs)

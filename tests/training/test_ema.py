@@ -184,7 +184,8 @@ def test_eval_with_weights_ema_rolls_out_the_average_and_records_it(runs):
     run = runs["on"]
     assert checkpoint_dir(run, "last", "ema") == run / "checkpoints/last" / EMA_DIR
     assert checkpoint_dir(run, "last") == run / "checkpoints/last"
-    settings = EvalSettings(episodes=1, max_steps=2, workers=1, videos=0, checkpoint="last", weights="ema")
+    settings = EvalSettings(episodes=1, mode="ensemble", max_steps=2, workers=1, videos=0, checkpoint="last",
+                            weights="ema")  # fmt: skip
     res = evaluate(run, settings, log=lambda *_: None)
     on_disk = json.loads((run / "eval/eval_results.json").read_text())
     assert res["weights"] == on_disk["weights"] == on_disk["settings"]["weights"] == "ema"

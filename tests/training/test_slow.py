@@ -189,7 +189,13 @@ def test_rank_by_success_keeps_top_checkpoints_and_changes_no_weights(
     ]
     plain, ranked = tmp_path / "plain", tmp_path / "ranked"
     run_train([*common, f"hydra.run.dir={plain}"], cwd=tmp_path)
-    hook = ["train.success_episodes=1", "train.success_workers=1", "train.success_top_k=1"]
+    # eval.chunk_steps=null: smoke's chunks of 8 played whole (the profile's 25 is longer than one)
+    hook = [
+        "train.success_episodes=1",
+        "train.success_workers=1",
+        "train.success_top_k=1",
+        "eval.chunk_steps=null",
+    ]
     run_train([*common, *hook, f"hydra.run.dir={ranked}"], cwd=tmp_path, timeout=400)
     top = json.loads((ranked / "checkpoints" / "top.json").read_text())
     assert len(top) == 1 and top[0]["step"] in (2, 4) and 0.0 <= top[0]["score"] <= 1.0
@@ -203,7 +209,7 @@ def test_rank_by_success_keeps_top_checkpoints_and_changes_no_weights(
     assert _train_losses(ranked) == _train_losses(plain)
     proc = subprocess.run(
         [sys.executable, str(REPO / "eval.py"), f"run_dir={ranked}", "checkpoint=top", "episodes=1",
-         "workers=1", "videos=0", "max_steps=3"],
+         "workers=1", "videos=0", "max_steps=3", "chunk_steps=null"],
         cwd=tmp_path, env=ENV, capture_output=True, text=True, timeout=300,
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr[-3000:]
