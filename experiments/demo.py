@@ -61,6 +61,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--outputs", type=Path, default=Path("outputs/demo"))
     ap.add_argument("--shipped", type=Path, default=SHIPPED, help="a shipped policy directory ('' = skip)")
     ap.add_argument("--shipped-episodes", type=int, default=20)
+    ap.add_argument("--shipped-chunk-steps", default="25",
+                    help="the shipped policy's chunk steps (null: whole chunks)")  # fmt: skip
     args = ap.parse_args(argv)
     shipped = None if str(args.shipped) in ("", ".") else args.shipped.resolve()
     if shipped is not None and not has_weights(shipped):
@@ -106,7 +108,8 @@ def main(argv: list[str] | None = None) -> int:
             shutil.copytree(shipped, copy, dirs_exist_ok=True)
         step(f"evaluate the shipped policy {shipped.name} on {args.shipped_episodes} episodes", [
             py, "eval.py", f"checkpoint={copy}", f"episodes={args.shipped_episodes}", "mode=chunk",
-            "chunk_steps=25", f"workers={args.workers}", f"videos={args.shipped_episodes}",
+            f"chunk_steps={args.shipped_chunk_steps}", f"workers={args.workers}",
+            f"videos={args.shipped_episodes}",
         ])  # fmt: skip
         step("results table: the shipped policy", [py, "-m", "act_iace.analysis.table", str(copy.parent)])
         video = first_success_video(copy / "eval")

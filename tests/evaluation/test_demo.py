@@ -27,8 +27,9 @@ def test_demo_end_to_end(tmp_path):
     # a shipped policy (here the toy one just trained, exported as policies/ holds one) is evaluated too
     export = [sys.executable, "-m", "act_iace.policy.export", str(run), "--out", str(tmp_path / "shipped")]
     assert subprocess.run(export, cwd=ROOT, capture_output=True, timeout=300).returncode == 0
-    again = subprocess.run([*cmd, "--shipped", str(tmp_path / "shipped")], cwd=ROOT, capture_output=True,
-                           text=True, timeout=900)  # fmt: skip
+    # the toy policy predicts chunks of 8, so the shipped act's 25 steps a chunk would be refused
+    again = subprocess.run([*cmd, "--shipped", str(tmp_path / "shipped"), "--shipped-chunk-steps", "null"],
+                           cwd=ROOT, capture_output=True, text=True, timeout=900)  # fmt: skip
     assert again.returncode == 0 and "act/transfer_cube/s0: skip" in again.stdout, again.stderr[-3000:]
     assert (
         "results table: the shipped policy" in again.stdout
