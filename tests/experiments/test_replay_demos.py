@@ -5,6 +5,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -12,6 +14,7 @@ def _run(*args, cwd):
     return subprocess.run([sys.executable, *args], cwd=cwd, capture_output=True, text=True, timeout=600)
 
 
+@pytest.mark.slow  # records a demo, then replays it twice in MuJoCo
 def test_a_recorded_demo_replays_at_both_rates(tmp_path):
     data = tmp_path / "data"
     r = _run(str(ROOT / "record.py"), "task=transfer_cube", "num_episodes=1", f"out_dir={data}",

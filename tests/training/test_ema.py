@@ -66,6 +66,7 @@ def same_tensors(a: dict[str, torch.Tensor], b: dict[str, torch.Tensor]) -> bool
 POLICY_DIRS = ["last", "best", "step_000004", "step_000008"]
 
 
+@pytest.mark.slow  # two real training runs (the module's `runs`): end to end, in make test-slow
 def test_raw_weights_losses_and_metrics_are_bit_identical_with_the_ema_on(runs):
     off, on = runs["off"], runs["on"]
     assert len(metrics(off)) > STEPS and metrics(on) == metrics(off)  # losses, grad norm, lr, val/*
@@ -85,6 +86,7 @@ def test_raw_weights_losses_and_metrics_are_bit_identical_with_the_ema_on(runs):
     assert meta_on["progress"] == meta_off["progress"] and meta_on["scheduler"] == meta_off["scheduler"]
 
 
+@pytest.mark.slow  # two real training runs (the module's `runs`): end to end, in make test-slow
 def test_every_policy_checkpoint_holds_the_average_beside_the_raw_weights(runs):
     for name in POLICY_DIRS:
         ckpt = runs["on"] / "checkpoints" / name
@@ -102,6 +104,7 @@ def test_every_policy_checkpoint_holds_the_average_beside_the_raw_weights(runs):
     assert state and all(torch.equal(saved[k], v) for k, v in state.items())
 
 
+@pytest.mark.slow  # two real training runs (the module's `runs`): end to end, in make test-slow
 def test_resume_after_a_kill_continues_the_average_exactly(runs, tiny_dataset: Path):
     killed = runs["on"].parent / "killed"
     train(killed, *common(tiny_dataset), *EMA, kill_at="train_step#5", expect=-9)  # last: step 3
@@ -177,6 +180,7 @@ def test_a_bad_decay_on_the_command_line_is_one_line_and_exit_2(tmp_path: Path, 
     ]
 
 
+@pytest.mark.slow  # two real training runs (the module's `runs`): end to end, in make test-slow
 def test_eval_with_weights_ema_rolls_out_the_average_and_records_it(runs):
     from act_iace.evaluation.checkpoints import checkpoint_dir
     from act_iace.evaluation.rollout import EvalSettings, evaluate
@@ -202,6 +206,7 @@ def eval_py(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run(cmd, cwd=REPO, env=env, capture_output=True, text=True, timeout=300)
 
 
+@pytest.mark.slow  # two real training runs (the module's `runs`): end to end, in make test-slow
 def test_eval_of_ema_weights_a_run_without_them_lacks_is_one_line_and_exit_2(runs):
     off = runs["off"]
     proc = eval_py(f"run_dir={off}", "checkpoint=last", "weights=ema", "episodes=1")
