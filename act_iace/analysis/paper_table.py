@@ -36,6 +36,7 @@ class PaperTable:
     rates: dict[tuple[str, str], dict[int, float]]  # (model, task) -> {training seed: success rate}
     episodes: list[int]  # distinct episode counts per run
     seeds: list[int]
+    eval_seeds: tuple[int, int] | None = None  # the lowest and highest evaluation seed of any run
 
 
 def build(records: Sequence[RunRecord], mode: str | None) -> PaperTable:
@@ -52,7 +53,13 @@ def build(records: Sequence[RunRecord], mode: str | None) -> PaperTable:
     episodes = sorted({r.episodes for by_seed in results.values() for r in by_seed.values()})
     seeds = sorted({s for by_seed in results.values() for s in by_seed})
     models = ordered([m for m, _ in results], MODEL_ORDER)
-    return PaperTable(mode, models, blocks, rates, episodes, seeds)
+    evs = [
+        int(x)
+        for by_seed in results.values()
+        for r in by_seed.values()
+        for x in r.raw.get("eval_seeds") or []
+    ]
+    return PaperTable(mode, models, blocks, rates, episodes, seeds, (min(evs), max(evs)) if evs else None)
 
 
 def _mean(values: Sequence[float]) -> float:
@@ -65,6 +72,10 @@ def _cell(per_seed: dict[int, float] | None) -> str:
     vals = list(per_seed.values())
     text = f"{100 * _mean(vals):.1f}"
     return text if len(vals) == 1 else f"{text} ({100 * min(vals):.0f}-{100 * max(vals):.0f})"
+
+
+def _eval_seeds(t: PaperTable) -> str:
+    return "" if t.eval_seeds is None else f" (evaluation seeds {t.eval_seeds[0]}-{t.eval_seeds[1]})"
 
 
 def to_markdown(t: PaperTable) -> str:
@@ -90,7 +101,8 @@ def to_markdown(t: PaperTable) -> str:
     caption = (
         f"{mode_title(t.mode)}: final-stage success (%), mean over training seeds "
         f"{', '.join(map(str, t.seeds))} (lowest-highest seed in brackets) of {eps} evaluation episodes "
-        f"per run; a kind's mean over its tasks. {MISSING} = not there yet."
+        f"per run{_eval_seeds(t)}; a kind's mean over its tasks. {MISSING} = not there yet. Wilson "
+        "intervals: `python -m act_iace.analysis.table <results> --summary <modes>`."
     )
     return "\n".join(lines) + "\n\n" + caption + "\n"
 

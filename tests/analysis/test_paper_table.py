@@ -26,7 +26,7 @@ def test_the_paper_layout_groups_kinds_and_gives_their_means(tmp_path, make_run,
     assert out[0] == head + " transfer_cube |"
     assert out[2] == "| `act` | 80.0 | 40.0 (20-60) | **60.0** | 50.0 | **50.0** | 100.0 |"
     assert out[3] == "| `iace_split` | — | 90.0 | — | — | — | — |"
-    assert "mean over training seeds 0, 1" in out[5]
+    assert "mean over training seeds 0, 1" in out[5] and "(evaluation seeds 100000-100009)" in out[5]
 
 
 def test_the_figure_is_written(tmp_path, make_run, capsys):
