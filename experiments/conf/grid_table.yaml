@@ -14,7 +14,6 @@ defaults:
 train: cpu
 outputs: outputs/grid-table
 results: results/table
-refresh: []
 
 hydra:
   sweeper:
