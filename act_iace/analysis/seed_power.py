@@ -16,9 +16,9 @@ Three tables, per execution mode:
   Beta distribution with the task's mean rate and between-seed variance `sigma_b^2`; each run plays
   `episodes` episodes. Over `sims` simulated grids of n units, the share that the sign-flip test over the
   units (the claims' test) and the exact McNemar test over the pooled episodes (the episode-level test)
-  reject at alpha. The first stays at or below alpha (it is exact; with few units its attainable levels
-  are coarse); the second is the rate at which episodes-as-the-unit declares two equal architectures
-  different.
+  reject at alpha. The first stays at or below alpha, up to the simulation's error (it is exact; with few
+  units its attainable levels are coarse); the second is the rate at which episodes-as-the-unit declares
+  two equal architectures different.
 - **Runs needed**: the standard deviation of a unit's difference between two models, pooled over every
   (task, pair of models) of the results (each group's spread around its own mean, so that real
   differences do not inflate it), and the number of units (training runs per model, summed over the tasks
