@@ -3,8 +3,9 @@
 Entry points turn the composed Hydra config into these objects once (CONTRIBUTING.md §3); nothing below them
 reads Hydra. `from_dict` helpers accept plain dicts (e.g. `OmegaConf.to_container(cfg, resolve=True)`)
 and refuse unknown or missing keys with one line naming the section and key. `register_configs` stores
-these dataclasses (and `ModelConfig`) in Hydra's ConfigStore as the schemas of the config groups, so a
-YAML file holds only what differs from them and `--cfg job` still shows every resolved key.
+these dataclasses (and `ModelConfig` and `EvalSettings`) in Hydra's ConfigStore as the schemas of the
+config groups, so a YAML file holds only what differs from them and `--cfg job` still shows every
+resolved key.
 """
 
 from __future__ import annotations
@@ -224,15 +225,22 @@ def _schema(cls: type, drop: tuple[str, ...] = (), extra: tuple = ()) -> type:
 
 
 def register_configs() -> None:
-    """Store the schemas `conf/` extends (`schema/model`, `schema/task`, `schema/train`). Idempotent."""
+    """Store the schemas `conf/` extends (`schema/model`, `schema/task`, `schema/train`, `schema/eval`).
+    Idempotent."""
     from hydra.core.config_store import ConfigStore
 
-    from act_iace.models.config import ModelConfig  # here: importing act_iace.models loads torch
+    from act_iace.evaluation.rollout import EvalSettings  # here: both load torch
+    from act_iace.models.config import ModelConfig
 
     store = ConfigStore.instance()
     optim_schema = _schema(OptimConfig)
     optim = ("optim", optim_schema, dataclasses.field(default_factory=optim_schema))
     # state_dim and camera_names of the model come from the task section
     model = _schema(ModelConfig, drop=("state_dim", "camera_names"), extra=(optim,))
-    for name, node in (("model", model), ("task", _schema(TaskConfig)), ("train", _schema(TrainConfig))):
+    for name, node in (
+        ("model", model),
+        ("task", _schema(TaskConfig)),
+        ("train", _schema(TrainConfig)),
+        ("eval", _schema(EvalSettings)),
+    ):
         store.store(group="schema", name=name, node=node, package=name)

@@ -139,7 +139,7 @@ def _make_env(cfg: RecordConfig):
     import sim_envs
 
     return sim_envs.make_env(
-        cfg.task, image_size=cfg.render_size, cameras=cfg.cameras, render=True, **cfg.render_kwargs
+        cfg.task, render_size=cfg.render_size, cameras=cfg.cameras, render=True, **cfg.render_kwargs
     )
 
 

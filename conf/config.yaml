@@ -4,6 +4,7 @@ defaults:
   - schema/model   # the dataclass schemas (act_iace.config.register_configs): YAMLs hold only differences
   - schema/task
   - schema/train
+  - schema/eval
   - model: act          # the architecture (conf/model/<name>.yaml)
   - model_size: cpu     # its size (conf/model_size/); train=paper and train=smoke pick their own
   - task: transfer_cube

@@ -1,7 +1,8 @@
 # eval.py's top config: `python eval.py checkpoint=<dir> | run_dir=<run> [episodes=25 mode=chunk ...]`.
 # `eval=<profile>` picks conf/eval/<profile>.yaml; the top-level keys below default to the profile's
-# values and can be overridden one by one (`episodes=5`).
+# values and can be overridden one by one (`episodes=5`): each is `${eval.<key>}`, one per EvalSettings field.
 defaults:
+  - schema/eval   # EvalSettings' fields and defaults (act_iace.config.register_configs)
   - eval: default
   - _self_
 
@@ -14,11 +15,11 @@ workers: ${eval.workers}
 threads: ${eval.threads}
 videos: ${eval.videos}
 checkpoint: ${eval.checkpoint}  # best | last | top of run_dir, or a checkpoint directory
-weights: raw     # raw | ema: the checkpoint's own weights, or their average (<checkpoint>/ema/, train.ema_decay)
+weights: ${eval.weights}  # raw | ema: the checkpoint's own weights, or their average (<checkpoint>/ema/)
 seed_start: ${eval.seed_start}
 device: ${eval.device}
-max_steps: null  # cap on policy steps per episode (smoke tests); null = the task's episode length
-fresh: false     # true: discard eval/episodes.jsonl of an earlier evaluation instead of resuming it
+max_steps: ${eval.max_steps}  # cap on policy steps per episode (smoke tests); null = the task's length
+fresh: ${eval.fresh}  # true: discard eval/episodes.jsonl of an earlier evaluation instead of resuming it
 
 hydra:
   run:

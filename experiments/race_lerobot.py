@@ -43,28 +43,27 @@ class LeRobotPolicyAdapter:
     ``select_action({"qpos": (1, D), "images": (1, N, 3, H, W) uint8}) -> (D,)``, in raw joint units.
 
     lerobot's own pre/post-processors (saved beside its weights) normalise and unnormalise; execution
-    (chunked or temporally ensembled) is act_iace.policy's, the same code that runs our policies.
+    (chunked or temporally ensembled) is act_iace.policy's `ChunkExecutor`, the same code that runs our
+    policies.
     """
 
     def __init__(self, pretrained: Path, cameras: list[str], execution: Any):
         from lerobot.policies.act.modeling_act import ACTPolicy
         from lerobot.policies.factory import make_pre_post_processors
 
-        from act_iace.policy import TemporalEnsembler
+        from act_iace.policy import ChunkExecutor
 
         self.policy = ACTPolicy.from_pretrained(str(pretrained)).eval()
         self.pre, self.post = make_pre_post_processors(self.policy.config, pretrained_path=str(pretrained))
         self.cameras, self.chunk_size = cameras, int(self.policy.config.chunk_size)
-        self.execution = execution  # an act_iace.policy.Execution
-        self._steps_per_query = execution.steps_per_query(self.chunk_size)  # too long for the chunk: refused
         dim = int(self.policy.config.output_features["action"].shape[0])
-        self.ensembler = TemporalEnsembler(self.chunk_size, dim, execution.k)
+        # an act_iace.policy.Execution; a chunk_steps too long for the chunk is refused here
+        self.executor = ChunkExecutor(execution, self.chunk_size, dim)
         self.reset()
 
     def reset(self) -> None:
         self.policy.reset()
-        self.ensembler.reset()
-        self._step, self._chunk = 0, None
+        self.executor.reset()
 
     def predict_chunk(self, obs: dict[str, Any]) -> Any:
         """(K, D) raw actions for one observation."""
@@ -78,16 +77,7 @@ class LeRobotPolicyAdapter:
             return self.post(chunk)[0]
 
     def select_action(self, obs: dict[str, Any]) -> np.ndarray:
-        n = self._steps_per_query
-        if self._step % n == 0:
-            self._chunk = self.predict_chunk(obs)
-        if self.execution.mode == "ensemble":
-            self.ensembler.add(self._chunk)
-            action = self.ensembler.pop()
-        else:
-            action = self._chunk[self._step % n]
-        self._step += 1
-        return action.float().cpu().numpy()
+        return self.executor.next_action(lambda: self.predict_chunk(obs)).float().cpu().numpy()
 
 
 def measured(cmd: list[str], log: Path) -> dict[str, Any]:

@@ -5,7 +5,7 @@ state layout, native frame size) from `aloha_spec`. record.py's recorder, which 
 demonstrators do as dataset episodes, is `act_iace.recording`, above both.
 
 import sim_envs
-env = sim_envs.make_env("transfer_cube", image_size=(240, 320))
+env = sim_envs.make_env("transfer_cube", render_size=(240, 320))
 obs = env.reset(seed=0)
 obs, info = env.step(obs["qpos"])
 """
@@ -27,7 +27,7 @@ from sim_envs.tasks import TASKS, available_tasks, get_task_class  # noqa: E402
 
 def make_env(
     task: str,
-    image_size: tuple[int, int] | Sequence[int] = NATIVE_IMAGE_SIZE,
+    render_size: tuple[int, int] | Sequence[int] = NATIVE_IMAGE_SIZE,
     cameras: Sequence[str] | None = None,
     policy_hz: int = CONTROL_HZ,
     render: bool = True,
@@ -36,7 +36,7 @@ def make_env(
     """Build the env for a registered task. kwargs: interpolate, shadows, msaa, reflections."""
     return SimEnv(
         get_task_class(task)(),
-        image_size=tuple(image_size),
+        render_size=tuple(render_size),
         cameras=cameras,
         policy_hz=policy_hz,
         render=render,

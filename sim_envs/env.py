@@ -1,6 +1,6 @@
 """`SimEnv`: the one environment class of the suite (physics, 50 Hz joint control, cameras, stages).
 
-    env = SimEnv(task, image_size=(480, 640), cameras=None, policy_hz=50, render=True)
+    env = SimEnv(task, render_size=(480, 640), cameras=None, policy_hz=50, render=True)
     obs = env.reset(seed)          # {"qpos": (14,), "qvel": (14,), "images": {cam: (H, W, 3) uint8}}
     obs, info = env.step(action)   # info == {"stages": {stage: bool (latched)}, "success": bool}
 
@@ -55,7 +55,7 @@ class SimEnv:
     def __init__(
         self,
         task: Task,
-        image_size: tuple[int, int] = NATIVE_IMAGE_SIZE,
+        render_size: tuple[int, int] = NATIVE_IMAGE_SIZE,
         cameras: Sequence[str] | None = None,
         policy_hz: int = CONTROL_HZ,
         render: bool = True,
@@ -73,7 +73,7 @@ class SimEnv:
             raise ValueError(f"policy_hz: {policy_hz} does not divide the {CONTROL_HZ} Hz control rate")
         self.policy_hz = policy_hz
         self.interpolate = interpolate
-        self.image_size = (int(image_size[0]), int(image_size[1]))
+        self.render_size = (int(render_size[0]), int(render_size[1]))
         self.spec = TaskSpec(task.name, task.kind, tuple(task.stages), task.episode_len, cams)
 
         mjspec = build_spec(task.mjcf())
@@ -102,7 +102,7 @@ class SimEnv:
 
         self.renderer: mujoco.Renderer | None = None
         if render and cams:
-            h, w = self.image_size
+            h, w = self.render_size
             self.model.vis.global_.offheight = max(h, self.model.vis.global_.offheight)
             self.model.vis.global_.offwidth = max(w, self.model.vis.global_.offwidth)
             self.model.vis.quality.offsamples = int(msaa)

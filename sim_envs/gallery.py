@@ -13,14 +13,14 @@ from pathlib import Path
 import numpy as np
 
 
-def render_task(task: str, out: Path, image_size: tuple[int, int], at: float) -> list[Path]:
+def render_task(task: str, out: Path, render_size: tuple[int, int], at: float) -> list[Path]:
     import imageio.v3 as iio
 
     import sim_envs
     from sim_envs.demo import jitter_plan, plan_to_actions
 
     paths = []
-    with sim_envs.make_env(task, image_size=image_size, render=True) as env:
+    with sim_envs.make_env(task, render_size=render_size, render=True) as env:
         env.reset(0)
         rng = np.random.default_rng([0, 1])
         plan = jitter_plan(env.task.demo_plan(env, env.initial_state, rng, 0.0), rng, 0.0)

@@ -1,7 +1,7 @@
 """Gymnasium wrappers: every task as `gymnasium.make("act_iace/<TaskName>-v0")` (after `import sim_envs`).
 
     import gymnasium, sim_envs
-    env = gymnasium.make("act_iace/TransferCube-v0", image_size=(240, 320))
+    env = gymnasium.make("act_iace/TransferCube-v0", render_size=(240, 320))
     obs, info = env.reset(seed=0)
     obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
 
@@ -33,11 +33,11 @@ def gym_id(task: str) -> str:
 class GymEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": CONTROL_HZ}
 
-    def __init__(self, task: str, image_size=(240, 320), cameras=None, policy_hz: int = CONTROL_HZ,
+    def __init__(self, task: str, render_size=(240, 320), cameras=None, policy_hz: int = CONTROL_HZ,
                  render_mode: str | None = None, **kwargs: Any):  # fmt: skip
         from sim_envs import make_env
 
-        self.sim = make_env(task, image_size=image_size, cameras=cameras, policy_hz=policy_hz, **kwargs)
+        self.sim = make_env(task, render_size=render_size, cameras=cameras, policy_hz=policy_hz, **kwargs)
         self.render_mode = render_mode
         m = self.sim.model
         lo, hi = [], []
@@ -49,7 +49,7 @@ class GymEnv(gym.Env):
             lo.append(0.0)
             hi.append(1.0)
         self.action_space = spaces.Box(np.array(lo, np.float32), np.array(hi, np.float32), dtype=np.float32)
-        h, w = self.sim.image_size
+        h, w = self.sim.render_size
         obs_spaces = {
             "qpos": spaces.Box(-np.inf, np.inf, (STATE_DIM,), np.float64),
             "qvel": spaces.Box(-np.inf, np.inf, (STATE_DIM,), np.float64),

@@ -45,7 +45,7 @@ def _physics_steps_per_s(task: str, steps: int) -> float:
 def _env_steps_per_s(task: str, size: tuple[int, int], steps: int) -> float:
     import sim_envs
 
-    with sim_envs.make_env(task, image_size=size) as env:
+    with sim_envs.make_env(task, render_size=size) as env:
         obs = env.reset(0)
         env.step(obs["qpos"])  # warm-up (first frame allocates GL buffers)
         t0 = time.perf_counter()
@@ -58,7 +58,7 @@ def _frames_per_s(task: str, size: tuple[int, int], frames: int) -> dict[str, fl
     import sim_envs
 
     out = {}
-    with sim_envs.make_env(task, image_size=size) as env:
+    with sim_envs.make_env(task, render_size=size) as env:
         env.reset(0)
         for cam in env.spec.cameras:
             env.render(cam)

@@ -36,7 +36,7 @@ from act_iace.user_errors import UserError
 
 @dataclass
 class EvalSettings:
-    """How to evaluate; the fields of ``conf/eval/*.yaml``, whose ``default.yaml`` states these defaults.
+    """How to evaluate; the fields of ``conf/eval/*.yaml`` (`schema/eval`: these defaults are ``default``).
 
     `mode`, `k` and `chunk_steps` are an `Execution`'s fields (`execution`), flat as eval.py's keys and
     as every eval_results.json's "settings" record them. A profile that ensembles inherits the default's
@@ -111,7 +111,7 @@ def make_env(spec: ObservationSpec) -> Any:
     import sim_envs
 
     return sim_envs.make_env(
-        spec.task, image_size=spec.render_size, cameras=spec.cameras, policy_hz=spec.policy_hz
+        spec.task, render_size=spec.render_size, cameras=spec.cameras, policy_hz=spec.policy_hz
     )
 
 

@@ -20,6 +20,7 @@ _LAZY = {
     "describe": "policy",
     "has_weights": "policy",
     "weight_files": "policy",
+    "ChunkExecutor": "executor",
     "TemporalEnsembler": "temporal_ensemble",
     "offline_temporal_ensemble": "temporal_ensemble",
 }

@@ -28,7 +28,7 @@ from act_iace.data.normalize import NormStats
 from act_iace.data.observation import ObservationSpec
 from act_iace.models import ModelConfig, build_model, gaussian_kl, masked_l1
 from act_iace.policy.execution import PAPER_EXECUTION, Execution
-from act_iace.policy.temporal_ensemble import TemporalEnsembler
+from act_iace.policy.executor import ChunkExecutor
 from act_iace.user_errors import UserError
 
 WEIGHTS_FILE = "policy.safetensors"
@@ -85,7 +85,7 @@ class Policy(nn.Module):
         self.norm_stats = norm_stats
         self.execution = execution or PAPER_EXECUTION
         # refused here, not capped: a chunk_steps longer than the model's chunk is one line at load
-        self._steps_per_query = self.execution.steps_per_query(model_cfg.chunk_size)
+        self.executor = ChunkExecutor(self.execution, model_cfg.chunk_size, model_cfg.state_dim)
         # None only for a checkpoint written before specs existed (evaluation then asks for its run)
         self.observation = observation
         self.trained_on = dict(trained_on or {})  # {"seed": training seed, "demo_seeds": [env seeds]}
@@ -98,9 +98,6 @@ class Policy(nn.Module):
                 )
             # Non-persistent: policy.json is the single source of the statistics.
             self.register_buffer(name, value, persistent=False)
-        self.ensembler = TemporalEnsembler(model_cfg.chunk_size, model_cfg.state_dim, self.execution.k)
-        self._step = 0
-        self._chunk: torch.Tensor | None = None
         self.inference_only = False  # set by `load` of an inference-only export: no CVAE encoder
         self.averaging: dict[str, Any] | None = None  # the weights are an average ({"kind": "ema", ...})
 
@@ -170,27 +167,20 @@ class Policy(nn.Module):
 
     def select_action(self, obs: dict[str, Any]) -> np.ndarray:
         """One observation (batch of 1) -> the action (D,) float32 to execute now, in raw units."""
-        ensemble, n = self.execution.mode == "ensemble", self._steps_per_query
-        if self._step % n == 0:
+
+        def predict() -> torch.Tensor:
             chunk = self.predict_chunk(obs)
             if chunk.shape[0] != 1:
                 raise ValueError(
                     f"Policy.select_action: obs must hold one observation, got a batch of {chunk.shape[0]}"
                 )
-            self._chunk = chunk[0]
-        if ensemble:
-            self.ensembler.add(self._chunk)
-            action = self.ensembler.pop()
-        else:
-            action = self._chunk[self._step % n]
-        self._step += 1
-        return action.float().cpu().numpy()
+            return chunk[0]
+
+        return self.executor.next_action(predict).float().cpu().numpy()
 
     def reset(self) -> None:
         """Forget the execution state; call at every episode start."""
-        self.ensembler.reset()
-        self._step = 0
-        self._chunk = None
+        self.executor.reset()
 
     # ---- checkpoints ----------------------------------------------------------------------------
     def save(

@@ -3,9 +3,9 @@ value of the file it extends, and the architecture of a network size is conf/mod
 
 The schemas are what `act_iace.config.register_configs` and `act_iace.recording.register_record_schema`
 store in Hydra's ConfigStore, read back from it: `ModelConfig` and `OptimConfig` (`model.`,
-`model.optim.`), `TaskConfig` (`task.`), `TrainConfig` (`train.`) and, for record.py, `RecordConfig` (the
-top level of conf/record.yaml). conf/eval/ and conf/evaluate.yaml have their own owner
-and are not checked here.
+`model.optim.`), `TaskConfig` (`task.`), `TrainConfig` (`train.`), `EvalSettings` (`eval.`, conf/eval/)
+and, for record.py, `RecordConfig` (the top level of conf/record.yaml). conf/evaluate.yaml's top-level keys
+are aliases of the eval profile's (test_rollout_unit holds them so).
 """
 
 from __future__ import annotations
@@ -38,8 +38,9 @@ RECIPE = {
     "model.freeze_backbone",
     "model.backbone_trainable",
 }
-GROUPS = ("model", "model_size", "task", "train")
-SCHEMAS = ("schema/model", "schema/task", "schema/train")  # conf/config.yaml's (act_iace.config)
+GROUPS = ("model", "model_size", "task", "train", "eval")
+# conf/config.yaml's (act_iace.config)
+SCHEMAS = ("schema/model", "schema/task", "schema/train", "schema/eval")
 RECORD_SCHEMAS = ("record_schema", "schema/task")  # conf/record.yaml's
 
 
@@ -78,7 +79,9 @@ def package(path: Path) -> str:
 
 
 def file_values(path: Path) -> dict[str, Any]:
-    return flat(yaml.safe_load(path.read_text()) or {}, package(path))
+    """The file's values as dotted keys under its package; its defaults list is not a value."""
+    tree = {k: v for k, v in (yaml.safe_load(path.read_text()) or {}).items() if k != "defaults"}
+    return flat(tree, package(path))
 
 
 def baseline(path: Path) -> dict[str, Any]:

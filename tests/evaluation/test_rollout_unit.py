@@ -1,4 +1,5 @@
 import json
+from dataclasses import asdict
 from pathlib import Path
 
 import pytest
@@ -28,12 +29,22 @@ def test_settings_validation(kw, msg):
 
 
 def test_settings_default_is_the_default_profile_and_an_ensemble_ignores_chunk_steps():
-    """conf/eval/default.yaml states EvalSettings' defaults (chunked, a new chunk every 25 steps)."""
-    import yaml
+    """eval.py's default profile composes to EvalSettings' defaults (chunked, a new chunk every 25 steps):
+    conf/eval/default.yaml adds nothing to `schema/eval`, and every top-level key of conf/evaluate.yaml is
+    the profile's value."""
+    from hydra import compose, initialize_config_dir
+    from omegaconf import OmegaConf
 
-    profile = yaml.safe_load((Path(__file__).resolve().parents[2] / "conf/eval/default.yaml").read_text())
+    from act_iace.config import register_resolvers
+
+    register_resolvers()
+    conf = Path(__file__).resolve().parents[2] / "conf"
+    with initialize_config_dir(config_dir=str(conf), version_base="1.3"):
+        cfg = OmegaConf.to_container(compose("evaluate", ["checkpoint=x"]), resolve=True)
+    profile = cfg.pop("eval")
     defaults = EvalSettings()
-    assert {key: getattr(defaults, key) for key in profile} == profile
+    assert profile == asdict(defaults)
+    assert {k: v for k, v in cfg.items() if k != "run_dir"} == {**profile, "checkpoint": "x"}
     assert defaults.execution == Execution("chunk", chunk_steps=25) and defaults.execution.tag == "chunk25"
     inherited = EvalSettings(mode="ensemble")  # conf/eval/ensemble.yaml keeps the default's chunk_steps
     assert inherited.chunk_steps == 25 and inherited.execution == Execution("ensemble", k=0.01)

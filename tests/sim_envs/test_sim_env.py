@@ -7,7 +7,7 @@ from sim_envs.demo import plan_to_actions
 
 @pytest.fixture(scope="module")
 def env():
-    e = sim_envs.make_env("transfer_cube", image_size=(24, 32))
+    e = sim_envs.make_env("transfer_cube", render_size=(24, 32))
     yield e
     e.close()
 

@@ -15,7 +15,7 @@ def test_every_task_is_registered():
 
 @pytest.mark.filterwarnings("ignore::UserWarning")
 def test_gymnasium_checker_passes_on_transfer_cube():
-    env = gymnasium.make("act_iace/TransferCube-v0", image_size=(12, 16))
+    env = gymnasium.make("act_iace/TransferCube-v0", render_size=(12, 16))
     check_env(env.unwrapped, skip_render_check=True)
     obs, info = env.reset(seed=0)
     assert env.observation_space.contains(obs)
