@@ -93,6 +93,30 @@ def measured(cmd: list[str], log: Path) -> dict[str, Any]:
     return {"wall_s": round(time.perf_counter() - start, 2), "peak_rss_mb": round(usage.ru_maxrss / 1024, 1)}
 
 
+def cpu_name() -> str:
+    """The CPU's model name, family and model (as lscpu shows them), for the record of where it ran."""
+    info = Path("/proc/cpuinfo").read_text() if Path("/proc/cpuinfo").is_file() else ""
+    keys = {k.strip(): v.strip() for k, _, v in (ln.partition(":") for ln in info.splitlines()[:30])}
+    if "model name" not in keys:
+        return platform.processor() or platform.machine()
+    return f"{keys['model name']} (family {keys.get('cpu family')}, model {keys.get('model')})"
+
+
+def phase(out: Path, name: str, fresh: bool, run: Any) -> dict[str, Any]:
+    """`run()`'s record, kept in ``<out>/phases/<name>.json``: a rerun skips a finished step and reports what
+    it measured then (a race killed mid-way resumes at the step it was on)."""
+    from act_iace.atomic import atomic_write_json
+
+    path = out / "phases" / f"{name}.json"
+    if path.is_file() and not fresh:
+        print(f"  {name}: done before ({path})", flush=True)
+        return json.loads(path.read_text())
+    record = run()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_json(path, record)
+    return record
+
+
 def evaluate(
     policy: Any, spec: Any, seeds: list[int], execution: Any, max_steps: int | None
 ) -> dict[str, Any]:
@@ -153,7 +177,7 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
         }
     return {
         "demos": args.demos,
-        "record_size": [480, 640],
+        "record_size": [240, 320],  # the grids' render size: the frames are resized to 72x96 anyway
         "size": [72, 96],
         "steps": args.steps,
         "episodes": args.episodes,
@@ -182,7 +206,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--data", type=Path, default=None, help="transfer_cube demos (default data/transfer_cube)")
     p.add_argument("--demos", type=int, default=50)
     p.add_argument("--steps", type=int, default=3400)
-    p.add_argument("--episodes", type=int, default=50, help="evaluation episodes per implementation and mode")
+    p.add_argument(
+        "--episodes", type=int, default=100, help="evaluation episodes per implementation and mode"
+    )
+    p.add_argument(
+        "--fresh", action="store_true", help="redo every step (default: resume, skipping finished ones)"
+    )
     args = p.parse_args(argv)
     cfg = plan(args)
     out = (args.out or REPO / "outputs" / ("race_lerobot_smoke" if args.smoke else "race_lerobot")).resolve()
@@ -191,102 +220,103 @@ def main(argv: list[str] | None = None) -> int:
     py, (h, w), steps = sys.executable, cfg["size"], cfg["steps"]
     cams = f"[{','.join(CAMS)}]"
     rh, rw = cfg["record_size"]
-    measured(
-        [
-            py,
-            "record.py",
-            "task=transfer_cube",
-            f"num_episodes={cfg['demos']}",
-            f"out_dir={data}",
-            f"render_size=[{rh},{rw}]",
-        ],
-        out / "record.log",
+    fresh, load_at_start = args.fresh, [round(x, 2) for x in os.getloadavg()]
+    phase(
+        out,
+        "record",
+        fresh,
+        lambda: measured(
+            [
+                py,
+                "record.py",
+                "task=transfer_cube",
+                f"num_episodes={cfg['demos']}",
+                f"out_dir={data}",
+                f"render_size=[{rh},{rw}]",
+            ],
+            out / "record.log",
+        ),
     )
     dataset = out / "lerobot_dataset"
-    measured(
-        [
-            py,
-            "-m",
-            "act_iace.data",
-            "export-lerobot",
-            data,
-            dataset,
-            "--cameras",
-            *CAMS,
-            "--image-size",
-            h,
-            w,
-            "--stride",
-            2,
-            "--force",
-        ],
-        out / "export.log",
-    )
+    export = [py, "-m", "act_iace.data", "export-lerobot", data, dataset, "--cameras", *CAMS]
+    export += ["--image-size", h, w, "--stride", 2, "--force"]
+    phase(out, "export", fresh, lambda: measured(export, out / "export.log"))
     ours_dir, theirs_dir = out / "ours", out / "lerobot"
-    ours = measured(
-        [
-            py,
-            "train.py",
-            "model=act",
-            "task=transfer_cube",
-            f"task.dataset_dir={data}",
-            "seed=0",
-            f"task.cameras={cams}",
-            f"task.image_size=[{h},{w}]",
-            *cfg["ours"],
-            "train.device=cpu",
-            f"hydra.run.dir={ours_dir}",
-        ],
-        out / "train_ours.log",
-    )
-    run = json.loads((ours_dir / "run.json").read_text())
-    ours |= {
-        "steps": run["step"],
-        "train_wall_s": run["train_wall_s"],
-        "s_per_step": round(run["train_wall_s"] / run["step"], 4),
-        "precision": run.get("precision"),
-    }
-    if theirs_dir.exists():  # lerobot refuses an existing output_dir without --resume
-        import shutil
 
-        shutil.rmtree(theirs_dir)
-    theirs = measured(
-        [
-            py,
-            "-m",
-            "lerobot.scripts.lerobot_train",
-            "--dataset.repo_id=local/transfer_cube",
-            f"--dataset.root={dataset}",
-            "--policy.type=act",
-            "--policy.device=cpu",
-            "--policy.push_to_hub=false",
-            "--policy.pretrained_backbone_weights=null",
-            "--policy.n_decoder_layers=1",
-            "--policy.latent_dim=32",
-            "--policy.kl_weight=10",
-            "--policy.optimizer_lr=1e-4",
-            "--policy.optimizer_lr_backbone=1e-4",
-            *cfg["theirs"],
-            f"--steps={steps}",
-            f"--save_freq={steps}",
-            f"--log_freq={max(1, steps // 20)}",
-            "--num_workers=0",
-            "--seed=0",
-            "--wandb.enable=false",
-            f"--output_dir={theirs_dir}",
-        ],
-        out / "train_lerobot.log",
-    )
-    log = (out / "train_lerobot.log").read_text()
-    updt = [float(x) for x in re.findall(r"updt_s:([0-9.]+)", log)]
-    data_s = [float(x) for x in re.findall(r"data_s:([0-9.]+)", log)]
-    theirs |= {
-        "steps": steps,
-        "s_per_step_update_logged": round(float(np.mean(updt)), 4) if updt else None,
-        "s_per_step_data_logged": round(float(np.mean(data_s)), 4) if data_s else None,
-        "s_per_step_wall": round(theirs["wall_s"] / steps, 4),
-    }
-    ours["s_per_step_wall"] = round(ours["wall_s"] / max(1, ours["steps"]), 4)
+    def train_ours() -> dict[str, Any]:
+        if ours_dir.exists():  # a training killed mid-way is redone whole, so its wall time is one run's
+            import shutil
+
+            shutil.rmtree(ours_dir)
+        record = measured(
+            [
+                py,
+                "train.py",
+                "model=act",
+                "task=transfer_cube",
+                f"task.dataset_dir={data}",
+                "seed=0",
+                f"task.cameras={cams}",
+                f"task.image_size=[{h},{w}]",
+                *cfg["ours"],
+                "train.device=cpu",
+                f"hydra.run.dir={ours_dir}",
+            ],
+            out / "train_ours.log",
+        )
+        run = json.loads((ours_dir / "run.json").read_text())
+        return record | {
+            "steps": run["step"],
+            "train_wall_s": run["train_wall_s"],
+            "s_per_step": round(run["train_wall_s"] / run["step"], 4),
+            "s_per_step_wall": round(record["wall_s"] / max(1, run["step"]), 4),
+            "precision": run.get("precision"),
+        }
+
+    def train_theirs() -> dict[str, Any]:
+        if theirs_dir.exists():  # lerobot refuses an existing output_dir without --resume
+            import shutil
+
+            shutil.rmtree(theirs_dir)
+        record = measured(
+            [
+                py,
+                "-m",
+                "lerobot.scripts.lerobot_train",
+                "--dataset.repo_id=local/transfer_cube",
+                f"--dataset.root={dataset}",
+                "--policy.type=act",
+                "--policy.device=cpu",
+                "--policy.push_to_hub=false",
+                "--policy.pretrained_backbone_weights=null",
+                "--policy.n_decoder_layers=1",
+                "--policy.latent_dim=32",
+                "--policy.kl_weight=10",
+                "--policy.optimizer_lr=1e-4",
+                "--policy.optimizer_lr_backbone=1e-4",
+                *cfg["theirs"],
+                f"--steps={steps}",
+                f"--save_freq={steps}",
+                f"--log_freq={max(1, steps // 20)}",
+                "--num_workers=0",
+                "--seed=0",
+                "--wandb.enable=false",
+                f"--output_dir={theirs_dir}",
+            ],
+            out / "train_lerobot.log",
+        )
+        log = (out / "train_lerobot.log").read_text()
+        updt = [float(x) for x in re.findall(r"updt_s:([0-9.]+)", log)]
+        data_s = [float(x) for x in re.findall(r"data_s:([0-9.]+)", log)]
+        return record | {
+            "steps": steps,
+            "s_per_step_update_logged": round(float(np.mean(updt)), 4) if updt else None,
+            "s_per_step_data_logged": round(float(np.mean(data_s)), 4) if data_s else None,
+            "s_per_step_wall": round(record["wall_s"] / steps, 4),
+        }
+
+    ours = phase(out, "train_ours", fresh, train_ours)
+    theirs = phase(out, "train_lerobot", fresh, train_theirs)
     import torch
 
     from act_iace.data.aloha import EVAL_SEED_START
@@ -300,9 +330,20 @@ def main(argv: list[str] | None = None) -> int:
         label = ex.tag
         mine = Policy.load(ours_dir / "checkpoints" / "last", map_location="cpu", execution=ex).eval()
         spec = mine.observation  # both see frames made as the training frames were (render, JPEG, resize)
-        results["ours"]["eval"][label] = evaluate(mine, spec, seeds, ex, cfg["max_steps"])
-        adapter = LeRobotPolicyAdapter(pretrained, CAMS, ex)
-        results["lerobot"]["eval"][label] = evaluate(adapter, spec, seeds, ex, cfg["max_steps"])
+        results["ours"]["eval"][label] = phase(
+            out,
+            f"eval_ours_{label}",
+            fresh,
+            lambda p=mine, sp=spec, e=ex: evaluate(p, sp, seeds, e, cfg["max_steps"]),
+        )
+        results["lerobot"]["eval"][label] = phase(
+            out,
+            f"eval_lerobot_{label}",
+            fresh,
+            lambda sp=spec, e=ex: evaluate(
+                LeRobotPolicyAdapter(pretrained, CAMS, e), sp, seeds, e, cfg["max_steps"]
+            ),
+        )
         print(label, {k: v["eval"][label]["success_pct"] for k, v in results.items()}, flush=True)
     import lerobot
 
@@ -317,8 +358,10 @@ def main(argv: list[str] | None = None) -> int:
         "eval_seed_start": EVAL_SEED_START,
         "torch": torch.__version__,
         "lerobot": lerobot.__version__,
-        "cpu": platform.processor() or platform.machine(),
+        "cpu": cpu_name(),
         "cores": os.cpu_count(),
+        "load_average_at_start": load_at_start,  # 1, 5, 15 min (uptime); quiet: under ~0.5 beyond the race
+        "load_average_at_end": [round(x, 2) for x in os.getloadavg()],
         "train_ours_args": cfg["ours"],
         "train_lerobot_args": cfg["theirs"],
     }
