@@ -117,6 +117,40 @@ def phase(out: Path, name: str, fresh: bool, run: Any) -> dict[str, Any]:
     return record
 
 
+def step_costs(pretrained: Path, cams: list[str], size: list[int], ours_args: list[str]) -> dict[str, Any]:
+    """Parameters and FLOPs of one training step (forward + backward, batch as trained) of both: ours by
+    `act_iace.bench.capacity`, lerobot's ACT by the same counter on a batch of its trained shapes."""
+    import torch
+    from lerobot.policies.act.modeling_act import ACTPolicy
+    from torch.utils.flop_counter import FlopCounterMode
+
+    from act_iace.bench.capacity import measure
+
+    h, w = size
+    profile = next(a.split("=", 1)[1] for a in ours_args if a.startswith("train="))
+    overrides = [f"task.cameras=[{','.join(cams)}]", f"task.image_size=[{h},{w}]"]
+    ours = measure("act", profile, [*overrides, *(a for a in ours_args if not a.startswith("train="))])
+    policy = ACTPolicy.from_pretrained(str(pretrained)).train()
+    cfg, b = policy.config, ours["batch"]
+    dim = int(cfg.output_features["action"].shape[0])
+    torch.manual_seed(0)
+    batch = {"observation.state": torch.randn(b, dim), "action": torch.randn(b, cfg.chunk_size, dim)}
+    batch["action_is_pad"] = torch.zeros(b, cfg.chunk_size, dtype=torch.bool)
+    batch |= {f"observation.images.{c}": torch.rand(b, 3, h, w) for c in cams}
+    with FlopCounterMode(display=False) as counter:
+        loss, _ = policy.forward(batch)
+        loss.backward()
+    return {
+        "ours": {"params": ours["params"]["total"], "train_flops_per_step": ours["train_flops_per_step"]},
+        "lerobot": {
+            "params": sum(p.numel() for p in policy.parameters()),
+            "params_trained": sum(p.numel() for p in policy.parameters() if p.requires_grad),
+            "train_flops_per_step": int(counter.get_total_flops()),
+        },
+        "batch": b,
+    }
+
+
 def evaluate(
     policy: Any, spec: Any, seeds: list[int], execution: Any, max_steps: int | None
 ) -> dict[str, Any]:
@@ -149,6 +183,7 @@ def evaluate(
         "inference_ms_per_step_median": round(float(np.median(latency)), 2),
         "inference_ms_per_step_mean": round(float(np.mean(latency)), 2),  # chunked: a query every 25 steps
         "stages": {k: sum(e["stages"][k] for e in episodes) for k in episodes[0]["stages"]},
+        "per_episode_success": [bool(e["success"]) for e in episodes],  # in seed order, for pairing
     }
 
 
@@ -322,29 +357,36 @@ def main(argv: list[str] | None = None) -> int:
     from act_iace.data.aloha import EVAL_SEED_START
     from act_iace.policy import Execution, Policy
 
-    torch.set_num_threads(2)
+    torch.set_num_threads(args.threads)
+    only = None if args.only is None else set(args.only.split(","))
     seeds = list(range(EVAL_SEED_START, EVAL_SEED_START + cfg["episodes"]))
     pretrained = theirs_dir / "checkpoints" / "last" / "pretrained_model"
     results: dict[str, Any] = {"ours": {"train": ours, "eval": {}}, "lerobot": {"train": theirs, "eval": {}}}
+    costs = phase(out, "step_costs", fresh, lambda: step_costs(pretrained, CAMS, cfg["size"], cfg["ours"]))
+    for side in ("ours", "lerobot"):
+        results[side]["train"] |= costs[side]
+        s_step = results[side]["train"]["s_per_step_wall"]
+        results[side]["train"]["gflop_per_s"] = round(costs[side]["train_flops_per_step"] / 1e9 / s_step, 1)
+    results["speed_ratio_wall"] = round(theirs["s_per_step_wall"] / ours["s_per_step_wall"], 3)
     for ex in map(Execution.parse, cfg["executions"]):
         label = ex.tag
         mine = Policy.load(ours_dir / "checkpoints" / "last", map_location="cpu", execution=ex).eval()
         spec = mine.observation  # both see frames made as the training frames were (render, JPEG, resize)
-        results["ours"]["eval"][label] = phase(
-            out,
-            f"eval_ours_{label}",
-            fresh,
-            lambda p=mine, sp=spec, e=ex: evaluate(p, sp, seeds, e, cfg["max_steps"]),
-        )
-        results["lerobot"]["eval"][label] = phase(
-            out,
-            f"eval_lerobot_{label}",
-            fresh,
-            lambda sp=spec, e=ex: evaluate(
+        runs = {
+            "ours": lambda p=mine, sp=spec, e=ex: evaluate(p, sp, seeds, e, cfg["max_steps"]),
+            "lerobot": lambda sp=spec, e=ex: evaluate(
                 LeRobotPolicyAdapter(pretrained, CAMS, e), sp, seeds, e, cfg["max_steps"]
             ),
-        )
+        }
+        for side, run in runs.items():
+            name = f"eval_{side}_{label}"
+            if only is None or name in only:  # --only: a share of the rollouts, another process the rest
+                results[side]["eval"][label] = phase(out, name, fresh, run)
+        if only is not None:
+            continue
         print(label, {k: v["eval"][label]["success_pct"] for k, v in results.items()}, flush=True)
+    if only is not None:
+        return 0
     import lerobot
 
     results["setup"] = {

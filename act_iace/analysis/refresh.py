@@ -13,7 +13,7 @@ marker:
     <!-- end generated -->
 
 The command is one of the results tools (`table`, `paper_table`, `paired`, `seed_spread`, `seed_power`,
-`costs`, `claims`, `power`, `curves`; TOOLS below), run in-process from the current directory (the
+`costs`, `claims`, `power`, `curves`, `race`; TOOLS below), run in-process from the current directory (the
 repository root), and the block holds exactly what it prints. Prose around a block stays the author's;
 the numbers inside it cannot go stale without `--check` saying so (the test suite runs it on README.md
 and docs/results.md). A file is rewritten atomically, and only when a block changed.
@@ -36,7 +36,18 @@ from pathlib import Path
 from act_iace.atomic import atomic_write
 from act_iace.user_errors import UserError, run_main
 
-TOOLS = ("claims", "costs", "curves", "paired", "paper_table", "power", "seed_power", "seed_spread", "table")
+TOOLS = (
+    "claims",
+    "costs",
+    "curves",
+    "paired",
+    "paper_table",
+    "power",
+    "race",
+    "seed_power",
+    "seed_spread",
+    "table",
+)
 PREFIX = "act_iace.analysis."
 BEGIN = re.compile(r"^<!-- generated: (?P<command>.*?) -->\s*$")
 END = "<!-- end generated -->"
