@@ -247,6 +247,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument(
         "--fresh", action="store_true", help="redo every step (default: resume, skipping finished ones)"
     )
+    p.add_argument(
+        "--only", default=None, help="comma-separated rollout steps to run (eval_ours_chunk25, ...)"
+    )
+    p.add_argument("--threads", type=int, default=2, help="torch threads for the rollouts (default 2)")
     args = p.parse_args(argv)
     cfg = plan(args)
     out = (args.out or REPO / "outputs" / ("race_lerobot_smoke" if args.smoke else "race_lerobot")).resolve()
