@@ -5,7 +5,8 @@
 One row per implementation: final-stage success in each execution mode with its 95% Wilson interval, the
 training step's seconds (wall time of the whole training command over its steps, so start-up and data
 loading count), FLOPs a step (forward + backward, `torch.utils.flop_counter`) and the GFLOP/s they make,
-parameters, the training command's peak RSS, and the median inference milliseconds per control step. The
+parameters, the training command's peak RSS, and the median milliseconds of a control step with
+temporal ensembling (a query at every step). The
 caption names the evaluation seeds, the CPU, the load and the versions; below it, the exact McNemar p of
 the two trained networks on the same episodes, per mode (one training run each: it says whether these two
 networks differ, not whether the implementations do).
@@ -59,7 +60,8 @@ def _success(e: dict[str, Any]) -> str:
 def to_markdown(race: dict[str, Any]) -> str:
     modes = [m for m in race["ours"]["eval"] if m in race["lerobot"]["eval"]]
     head = ["implementation", *(f"success {MODE_LABELS.get(m, m)} (%)" for m in modes)]
-    head += ["s/step", "GFLOP/step", "GFLOP/s", "params (M)", "peak RSS (GB)", "inference ms/step"]
+    query_mode = "ensemble" if "ensemble" in modes else modes[0]  # ensembling queries at every step
+    head += ["s/step", "GFLOP/step", "GFLOP/s", "params (M)", "peak RSS (GB)", "ms/query"]
     rows = ["| " + " | ".join(head) + " |", "|---|" + "---:|" * (len(head) - 1)]
     for side, label in SIDES.items():
         train, ev = race[side]["train"], race[side]["eval"]
@@ -67,7 +69,10 @@ def to_markdown(race: dict[str, Any]) -> str:
         cells = [label, *(_success(ev[m]) for m in modes), f"{train['s_per_step_wall']:.3f}"]
         cells += [f"{flops / 1e9:.1f}" if flops else "—", f"{train['gflop_per_s']:.1f}" if flops else "—"]
         cells += [f"{train['params'] / 1e6:.2f}" if "params" in train else "—"]
-        cells += [f"{train['peak_rss_mb'] / 1024:.2f}", f"{ev[modes[0]]['inference_ms_per_step_median']:.1f}"]
+        cells += [
+            f"{train['peak_rss_mb'] / 1024:.2f}",
+            f"{ev[query_mode]['inference_ms_per_step_median']:.1f}",
+        ]
         rows.append("| " + " | ".join(cells) + " |")
     s = race["setup"]
     seeds = race["ours"]["eval"][modes[0]]["seeds"]
@@ -77,7 +82,8 @@ def to_markdown(race: dict[str, Any]) -> str:
         f"{s['task']}, {s['demos']} demos at {s['dataset_fps']} fps, cameras {', '.join(s['cameras'])} at "
         f"{h}x{w}, {s['train_steps']} training steps each, training seed 0; {n} evaluation episodes per mode "
         f"(seeds {seeds[0]}-{seeds[1]}), checkpoint last. s/step: the training command's wall time over its "
-        "steps; inference: median ms per control step, chunked. "
+        f"steps; ms/query: median milliseconds per control step {MODE_LABELS.get(query_mode, query_mode)}, "
+        "where the model is queried at every step. "
         f"{s['cpu']}, {s['cores']} cores, torch {s['torch']}, lerobot {s['lerobot']}; load average "
         f"{_load(s.get('load_average_at_start'))} at the start, {_load(s.get('load_average_at_end'))} at "
         "the end (1/5/15 min)."
