@@ -151,6 +151,33 @@ def step_costs(pretrained: Path, cams: list[str], size: list[int], ours_args: li
     }
 
 
+def adapter_check(dataset: Path, pretrained: Path, frames: int = 30) -> dict[str, Any]:
+    """LeRobot's trained policy through `LeRobotPolicyAdapter` on its own training frames: the mean L1 of the
+    first predicted action against the recorded one (raw joint units), beside holding the current state.
+    Well below the hold baseline: the adapter feeds the policy what it trained on (cameras, scaling)."""
+    import torch
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    from act_iace.policy import Execution
+
+    ds = LeRobotDataset("local/transfer_cube", root=str(dataset))
+    adapter = LeRobotPolicyAdapter(pretrained, CAMS, Execution("chunk", chunk_steps=25))
+    err, hold = [], []
+    picks = list(range(0, len(ds), max(1, len(ds) // frames)))
+    for i in picks:
+        item = ds[i]
+        images = torch.stack([item[f"observation.images.{c}"] for c in CAMS])  # (N, 3, H, W) in [0, 1]
+        state, action = item["observation.state"].numpy(), item["action"].numpy()
+        obs = {"qpos": state[None], "images": (images * 255).round().to(torch.uint8)[None].numpy()}
+        err.append(float(np.abs(adapter.predict_chunk(obs)[0].numpy() - action).mean()))
+        hold.append(float(np.abs(state - action).mean()))
+    return {
+        "frames": len(picks),
+        "first_action_l1": round(np.mean(err), 4),
+        "hold_state_l1": round(np.mean(hold), 4),
+    }
+
+
 def evaluate(
     policy: Any, spec: Any, seeds: list[int], execution: Any, max_steps: int | None
 ) -> dict[str, Any]:
@@ -366,6 +393,10 @@ def main(argv: list[str] | None = None) -> int:
     seeds = list(range(EVAL_SEED_START, EVAL_SEED_START + cfg["episodes"]))
     pretrained = theirs_dir / "checkpoints" / "last" / "pretrained_model"
     results: dict[str, Any] = {"ours": {"train": ours, "eval": {}}, "lerobot": {"train": theirs, "eval": {}}}
+    if only is None:
+        results["lerobot"]["adapter_check"] = phase(
+            out, "adapter_check", fresh, lambda: adapter_check(dataset, pretrained)
+        )
     costs = phase(out, "step_costs", fresh, lambda: step_costs(pretrained, CAMS, cfg["size"], cfg["ours"]))
     for side in ("ours", "lerobot"):
         results[side]["train"] |= costs[side]

@@ -93,6 +93,14 @@ def to_markdown(race: dict[str, Any]) -> str:
             f" Our training step is {race['speed_ratio_wall']:.2f}x as fast as LeRobot's (wall s/step)."
         )
     lines = ["\n".join(rows), "", caption]
+    check = race["lerobot"].get("adapter_check")
+    if check:
+        lines += [
+            "",
+            "Through the race's adapter, LeRobot's trained policy predicts the first action of "
+            f"{check['frames']} of its training frames with a mean L1 of {check['first_action_l1']:.4f} "
+            f"(raw joint units; holding the current state: {check['hold_state_l1']:.4f}).",
+        ]
     pairs = [(m, paired_p(race["ours"]["eval"][m], race["lerobot"]["eval"][m])) for m in modes]
     if all(p is not None for _, p in pairs):
         parts = [f"{MODE_LABELS.get(m, m)}: b = {b}, c = {c}, p = {p:.3g}" for m, (b, c, p) in pairs]
