@@ -83,6 +83,7 @@ class LeRobotPolicyAdapter:
 def measured(cmd: list[str], log: Path) -> dict[str, Any]:
     """Run ``cmd`` (stdout+stderr to ``log``); its wall time and peak RSS (the child's own, wait4)."""
     print("$", " ".join(map(str, cmd)), flush=True)
+    load_before = [round(x, 2) for x in os.getloadavg()]  # 1, 5, 15 min, as uptime prints them
     start = time.perf_counter()
     with open(log, "w") as out:
         proc = subprocess.Popen([str(c) for c in cmd], cwd=REPO, stdout=out, stderr=subprocess.STDOUT)
@@ -90,7 +91,12 @@ def measured(cmd: list[str], log: Path) -> dict[str, Any]:
     proc.returncode = os.waitstatus_to_exitcode(status)
     if proc.returncode != 0:
         sys.exit(f"race_lerobot: step failed ({proc.returncode}); its log: {log}\n{log.read_text()[-3000:]}")
-    return {"wall_s": round(time.perf_counter() - start, 2), "peak_rss_mb": round(usage.ru_maxrss / 1024, 1)}
+    return {
+        "wall_s": round(time.perf_counter() - start, 2),
+        "peak_rss_mb": round(usage.ru_maxrss / 1024, 1),
+        "load_before": load_before,
+        "load_after": [round(x, 2) for x in os.getloadavg()],
+    }
 
 
 def cpu_name() -> str:
@@ -278,6 +284,9 @@ def main(argv: list[str] | None = None) -> int:
         "--only", default=None, help="comma-separated rollout steps to run (eval_ours_chunk25, ...)"
     )
     p.add_argument("--threads", type=int, default=2, help="torch threads for the rollouts (default 2)")
+    p.add_argument(
+        "--assemble", action="store_true", help="write race.json from the finished steps only (run none)"
+    )
     args = p.parse_args(argv)
     cfg = plan(args)
     out = (args.out or REPO / "outputs" / ("race_lerobot_smoke" if args.smoke else "race_lerobot")).resolve()
@@ -286,7 +295,7 @@ def main(argv: list[str] | None = None) -> int:
     py, (h, w), steps = sys.executable, cfg["size"], cfg["steps"]
     cams = f"[{','.join(CAMS)}]"
     rh, rw = cfg["record_size"]
-    fresh, load_at_start = args.fresh, [round(x, 2) for x in os.getloadavg()]
+    fresh = args.fresh
     phase(
         out,
         "record",
@@ -415,11 +424,18 @@ def main(argv: list[str] | None = None) -> int:
         }
         for side, run in runs.items():
             name = f"eval_{side}_{label}"
+            if args.assemble and not (out / "phases" / f"{name}.json").is_file():
+                continue  # not finished: race.json leaves it out
             if only is None or name in only:  # --only: a share of the rollouts, another process the rest
                 results[side]["eval"][label] = phase(out, name, fresh, run)
         if only is not None:
             continue
-        print(label, {k: v["eval"][label]["success_pct"] for k, v in results.items()}, flush=True)
+        done = {
+            k: results[k]["eval"][label]["success_pct"]
+            for k in ("ours", "lerobot")
+            if label in results[k]["eval"]
+        }
+        print(label, done, flush=True)
     if only is not None:
         return 0
     import lerobot
@@ -437,8 +453,6 @@ def main(argv: list[str] | None = None) -> int:
         "lerobot": lerobot.__version__,
         "cpu": cpu_name(),
         "cores": os.cpu_count(),
-        "load_average_at_start": load_at_start,  # 1, 5, 15 min (uptime); quiet: under ~0.5 beyond the race
-        "load_average_at_end": [round(x, 2) for x in os.getloadavg()],
         "train_ours_args": cfg["ours"],
         "train_lerobot_args": cfg["theirs"],
     }

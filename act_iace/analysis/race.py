@@ -60,8 +60,10 @@ def _success(e: dict[str, Any]) -> str:
 def to_markdown(race: dict[str, Any]) -> str:
     modes = [m for m in race["ours"]["eval"] if m in race["lerobot"]["eval"]]
     head = ["implementation", *(f"success {MODE_LABELS.get(m, m)} (%)" for m in modes)]
-    query_mode = "ensemble" if "ensemble" in modes else modes[0]  # ensembling queries at every step
-    head += ["s/step", "GFLOP/step", "GFLOP/s", "params (M)", "peak RSS (GB)", "ms/query"]
+    # ensembling queries the model at every step: its median step is a query's time; chunked, the mean
+    query_mode = "ensemble" if "ensemble" in modes else modes[0]
+    query_stat = f"inference_ms_per_step_{'median' if query_mode == 'ensemble' else 'mean'}"
+    head += ["s/step", "GFLOP/step", "GFLOP/s", "params (M)", "peak RSS (GiB)", "inference ms/step"]
     rows = ["| " + " | ".join(head) + " |", "|---|" + "---:|" * (len(head) - 1)]
     for side, label in SIDES.items():
         train, ev = race[side]["train"], race[side]["eval"]
@@ -71,7 +73,7 @@ def to_markdown(race: dict[str, Any]) -> str:
         cells += [f"{train['params'] / 1e6:.2f}" if "params" in train else "—"]
         cells += [
             f"{train['peak_rss_mb'] / 1024:.2f}",
-            f"{ev[query_mode]['inference_ms_per_step_median']:.1f}",
+            f"{ev[query_mode][query_stat]:.1f}",
         ]
         rows.append("| " + " | ".join(cells) + " |")
     s = race["setup"]
@@ -82,11 +84,9 @@ def to_markdown(race: dict[str, Any]) -> str:
         f"{s['task']}, {s['demos']} demos at {s['dataset_fps']} fps, cameras {', '.join(s['cameras'])} at "
         f"{h}x{w}, {s['train_steps']} training steps each, training seed 0; {n} evaluation episodes per mode "
         f"(seeds {seeds[0]}-{seeds[1]}), checkpoint last. s/step: the training command's wall time over its "
-        f"steps; ms/query: median milliseconds per control step {MODE_LABELS.get(query_mode, query_mode)}, "
-        "where the model is queried at every step. "
-        f"{s['cpu']}, {s['cores']} cores, torch {s['torch']}, lerobot {s['lerobot']}; load average "
-        f"{_load(s.get('load_average_at_start'))} at the start, {_load(s.get('load_average_at_end'))} at "
-        "the end (1/5/15 min)."
+        f"steps; inference: the {query_stat.rsplit('_', 1)[1]} ms of a control step "
+        f"{MODE_LABELS.get(query_mode, query_mode)}. {s['cpu']}, {s['cores']} cores, torch {s['torch']}, "
+        f"lerobot {s['lerobot']}."
     )
     if "speed_ratio_wall" in race:
         caption += (
@@ -110,10 +110,6 @@ def to_markdown(race: dict[str, Any]) -> str:
             f"McNemar): {'; '.join(parts)}. One training run each: these networks, not the implementations.",
         ]
     return "\n".join(lines) + "\n"
-
-
-def _load(values: Sequence[float] | None) -> str:
-    return "/".join(f"{v:.2f}" for v in values) if values else "not recorded"
 
 
 def main(argv: Sequence[str] | None = None) -> int:

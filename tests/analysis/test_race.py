@@ -54,8 +54,6 @@ def race() -> dict:
             "cores": 2,
             "torch": "2.10.0",
             "lerobot": "0.4.4",
-            "load_average_at_start": [0.1, 0.2, 0.3],
-            "load_average_at_end": [2.0, 2.0, 2.0],
         },
     }
 
@@ -66,7 +64,7 @@ def test_the_table_holds_each_side_and_the_pairing():
     assert len(rows) == 2
     assert "80.0 [49.0, 94.3]" in rows[0] and "50.0 [23.7, 76.3]" in rows[1]  # Wilson of 8/10, 5/10
     assert "| 0.500 | 51.7 | 103.4 | 10.27 | 3.00 | 3.2 |" in rows[0]
-    assert "seeds 100000-100009" in text and "2.00x as fast" in text and "0.10/0.20/0.30" in text
+    assert "seeds 100000-100009" in text and "2.00x as fast" in text and "the median ms" in text
     # ours solved 4 episodes LeRobot's did not (1, 3, 5, 7) and LeRobot's 1 ours did not (8)
     b, c, p = paired_p(race()["ours"]["eval"]["chunk25"], race()["lerobot"]["eval"]["chunk25"])
     assert (b, c) == (4, 1) and p == pytest.approx(binomtest(1, 5, 0.5).pvalue)
