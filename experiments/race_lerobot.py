@@ -167,7 +167,7 @@ def adapter_check(dataset: Path, pretrained: Path, frames: int = 30) -> dict[str
     from act_iace.policy import Execution
 
     ds = LeRobotDataset("local/transfer_cube", root=str(dataset))
-    adapter = LeRobotPolicyAdapter(pretrained, CAMS, Execution("chunk", chunk_steps=25))
+    adapter = LeRobotPolicyAdapter(pretrained, CAMS, Execution("chunk", chunk_steps=None))  # predict only
     err, hold = [], []
     picks = list(range(0, len(ds), max(1, len(ds) // frames)))
     for i in picks:
