@@ -124,8 +124,9 @@ def phase(out: Path, name: str, fresh: bool, run: Any) -> dict[str, Any]:
 
 
 def step_costs(pretrained: Path, cams: list[str], size: list[int], ours_args: list[str]) -> dict[str, Any]:
-    """Parameters and FLOPs of one training step (forward + backward, batch as trained) of both: ours by
-    `act_iace.bench.capacity`, lerobot's ACT by the same counter on a batch of its trained shapes."""
+    """Parameters and FLOPs of one training step (forward + backward, batch as trained) and of one query (a
+    new chunk at batch 1) of both: ours by `act_iace.bench.capacity`, lerobot's ACT by the same counter on
+    a batch of its trained shapes."""
     import torch
     from lerobot.policies.act.modeling_act import ACTPolicy
     from torch.utils.flop_counter import FlopCounterMode
@@ -146,12 +147,20 @@ def step_costs(pretrained: Path, cams: list[str], size: list[int], ours_args: li
     with FlopCounterMode(display=False) as counter:
         loss, _ = policy.forward(batch)
         loss.backward()
+    one = {k: v[:1] for k, v in batch.items() if k.startswith("observation.")}  # a query: batch 1, no CVAE
+    with torch.inference_mode(), FlopCounterMode(display=False) as query:
+        policy.eval().predict_action_chunk(one)
     return {
-        "ours": {"params": ours["params"]["total"], "train_flops_per_step": ours["train_flops_per_step"]},
+        "ours": {
+            "params": ours["params"]["total"],
+            "train_flops_per_step": ours["train_flops_per_step"],
+            "query_flops": ours["inference_flops"],
+        },
         "lerobot": {
             "params": sum(p.numel() for p in policy.parameters()),
             "params_trained": sum(p.numel() for p in policy.parameters() if p.requires_grad),
             "train_flops_per_step": int(counter.get_total_flops()),
+            "query_flops": int(query.get_total_flops()),
         },
         "batch": b,
     }

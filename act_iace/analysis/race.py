@@ -5,8 +5,8 @@
 One row per implementation: final-stage success in each execution mode with its 95% Wilson interval, the
 training step's seconds (wall time of the whole training command over its steps, so start-up and data
 loading count), FLOPs a step (forward + backward, `torch.utils.flop_counter`) and the GFLOP/s they make,
-parameters, the training command's peak RSS, and the median milliseconds of a control step with
-temporal ensembling (a query at every step). The
+parameters, the training command's peak RSS, the median milliseconds of a control step with
+temporal ensembling (a query at every step) and the FLOPs of one query (a new chunk at batch 1). The
 caption names the evaluation seeds, the CPU, the load and the versions; below it, the exact McNemar p of
 the two trained networks on the same episodes, per mode (one training run each: it says whether these two
 networks differ, not whether the implementations do).
@@ -64,6 +64,7 @@ def to_markdown(race: dict[str, Any]) -> str:
     query_mode = "ensemble" if "ensemble" in modes else modes[0]
     query_stat = f"inference_ms_per_step_{'median' if query_mode == 'ensemble' else 'mean'}"
     head += ["s/step", "GFLOP/step", "GFLOP/s", "params (M)", "peak RSS (GiB)", "inference ms/step"]
+    head += ["GFLOP/query"]
     rows = ["| " + " | ".join(head) + " |", "|---|" + "---:|" * (len(head) - 1)]
     for side, label in SIDES.items():
         train, ev = race[side]["train"], race[side]["eval"]
@@ -74,6 +75,7 @@ def to_markdown(race: dict[str, Any]) -> str:
         cells += [
             f"{train['peak_rss_mb'] / 1024:.2f}",
             f"{ev[query_mode][query_stat]:.1f}",
+            f"{train['query_flops'] / 1e9:.2f}" if "query_flops" in train else "—",
         ]
         rows.append("| " + " | ".join(cells) + " |")
     s = race["setup"]

@@ -33,9 +33,10 @@ def race() -> dict:
     ours = [True] * 8 + [False] * 2
     theirs = [True, False] * 5
     train = {"s_per_step_wall": 0.5, "train_flops_per_step": 51.7e9, "params": 10.27e6, "peak_rss_mb": 3072.0}
+    train_ours = {**train, "query_flops": 1.92e9}  # LeRobot's side without it: a race.json from before it
     return {
         "ours": {
-            "train": {**train, "gflop_per_s": 103.4},
+            "train": {**train_ours, "gflop_per_s": 103.4},
             "eval": {"chunk25": _eval(ours), "ensemble": _eval(ours)},
         },
         "lerobot": {
@@ -63,7 +64,8 @@ def test_the_table_holds_each_side_and_the_pairing():
     rows = [ln for ln in text.splitlines() if ln.startswith("| `act`") or ln.startswith("| LeRobot")]
     assert len(rows) == 2
     assert "80.0 [49.0, 94.3]" in rows[0] and "50.0 [23.7, 76.3]" in rows[1]  # Wilson of 8/10, 5/10
-    assert "| 0.500 | 51.7 | 103.4 | 10.27 | 3.00 | 3.2 |" in rows[0]
+    assert rows[0].endswith("| 0.500 | 51.7 | 103.4 | 10.27 | 3.00 | 3.2 | 1.92 |")
+    assert rows[1].endswith("| 3.2 | — |")  # no query FLOPs counted
     assert "seeds 100000-100009" in text and "2.00x as fast" in text and "the median ms" in text
     # ours solved 4 episodes LeRobot's did not (1, 3, 5, 7) and LeRobot's 1 ours did not (8)
     b, c, p = paired_p(race()["ours"]["eval"]["chunk25"], race()["lerobot"]["eval"]["chunk25"])
