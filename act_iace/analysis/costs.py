@@ -9,7 +9,9 @@ seconds per training step from `metrics.jsonl` (the trainer logs a row every `lo
 wall-clock `time`: a median over those intervals is robust to validation, checkpoints and short bursts of
 load); the training wall time, run.json's `train_wall_s` when the run recorded it, else an estimate from
 metrics.jsonl (marked `~`: the sum of the logged intervals, each capped at 3x the median, so the downtime
-between a kill and its resume is left out); and per evaluation mode the minutes its episodes took
+between a kill and its resume is left out). Runs trained before run.json had `train_paused_s` counted a
+SIGSTOP pause as training time: for those, a `train_wall_s` over 1.5x the estimate gives way to the
+estimate (marked `~`). Then per evaluation mode the minutes its episodes took
 (`episodes / episodes_per_min` of each `eval/eval_results_<mode>.json`). The last row sums them: the wall
 time the runs took on their machines.
 """
@@ -30,6 +32,7 @@ from act_iace.analysis.table import MODEL_ORDER, TASK_ORDER
 from act_iace.user_errors import UserError, run_main
 
 CAP = 3.0  # an interval longer than CAP x the median counts as CAP x the median (a pause, not training)
+PAUSED = 1.5  # a train_wall_s over PAUSED x the estimate, from a run that did not leave pauses out, had one
 
 
 @dataclass
@@ -97,6 +100,8 @@ def run_cost(rec: RunRecord) -> RunCost:
     median, estimate = estimate_train_s(step_intervals(metrics)) if metrics.is_file() else (None, None)
     wall = run.get("train_wall_s")
     recorded = isinstance(wall, (int, float))
+    if recorded and "train_paused_s" not in run and estimate is not None and wall > PAUSED * estimate:
+        recorded = False  # trained before pauses were left out, and paused
     train_s = float(wall) if recorded else estimate
     return RunCost(
         name=name,

@@ -89,7 +89,8 @@ def run(cfg: RunConfig, run_dir: str | Path, hooks: Sequence[CheckpointHook] = (
                 epoch=summary["epoch"],
                 best_step=summary["best_step"],
                 best_val_loss=_finite_or_none(summary["best_val_loss"]),
-                train_wall_s=summary["train_wall_s"],  # inside fit(), summed over resumes
+                train_wall_s=summary["train_wall_s"],  # inside fit(), summed over resumes, pauses left out
+                train_paused_s=summary["train_paused_s"],
                 error=None,
             )
         return summary
@@ -99,6 +100,7 @@ def run(cfg: RunConfig, run_dir: str | Path, hooks: Sequence[CheckpointHook] = (
                 "interrupted",
                 step=err.step,
                 train_wall_s=round(trainer.progress.train_wall_s, 2),
+                train_paused_s=round(trainer.progress.train_paused_s, 2),
                 error=None,
                 stopped_by=signal.Signals(err.signum).name,
             )

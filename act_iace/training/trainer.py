@@ -39,6 +39,7 @@ from act_iace.training.feature_cache import FeatureCache
 from act_iace.training.hooks import CheckpointHook
 from act_iace.training.logger import MetricsLogger
 from act_iace.training.optim import build_optimizer, build_scheduler, load_optimizer_state
+from act_iace.training.pause_clock import PauseClock
 from act_iace.training.precision import autocast, training_precision
 from act_iace.training.run_config import RunConfig
 from act_iace.training.run_dir import RunDir
@@ -69,7 +70,8 @@ class Progress:
     best_val: float = math.inf
     best_step: int = -1
     world_size: int = 1
-    train_wall_s: float = 0.0  # seconds inside fit() over every process of this run (resumes add up)
+    train_wall_s: float = 0.0  # seconds inside fit(), every process of this run summed, pauses left out
+    train_paused_s: float = 0.0  # seconds inside fit() the process was stopped (SIGSTOP, Ctrl-Z)
 
 
 class _LossModule(nn.Module):
@@ -309,10 +311,10 @@ class Trainer:
     def fit(self) -> dict[str, Any]:
         """Train to `total_steps`; on SIGTERM/SIGINT save `checkpoints/last` after the step in progress and
         raise `StopRequested` (see `stop.py`)."""
-        with StopOnSignal() as stop:
-            return self._fit(stop)
+        with StopOnSignal() as stop, PauseClock() as pauses:
+            return self._fit(stop, pauses)
 
-    def _fit(self, stop: StopOnSignal) -> dict[str, Any]:
+    def _fit(self, stop: StopOnSignal, pauses: PauseClock) -> dict[str, Any]:
         t, p = self.cfg.train, self.progress
         bar = tqdm(
             total=self.total_steps,
@@ -321,8 +323,8 @@ class Trainer:
             desc=f"{self.cfg.model.name}/{self.cfg.task.name}",
             dynamic_ncols=True,
         )
-        tick, tick_samples = time.perf_counter(), 0
-        fit_start, wall_before = tick, p.train_wall_s
+        tick, tick_samples, tick_paused = time.perf_counter(), 0, 0.0
+        fit_start, wall_before, paused_before = tick, p.train_wall_s, p.train_paused_s
         while p.step < self.total_steps:
             self.sampler.set_position(p.epoch, p.epoch_pos)
             for batch in self.loader:
@@ -336,12 +338,15 @@ class Trainer:
                     p.epoch, p.epoch_pos = p.epoch + 1, 0
                 final = p.step >= self.total_steps
                 bar.update(1)
-                p.train_wall_s = wall_before + time.perf_counter() - fit_start
+                paused = pauses.paused_s
+                p.train_paused_s = paused_before + paused
+                p.train_wall_s = wall_before + time.perf_counter() - fit_start - paused
                 if p.step % t.log_every_steps == 0 or final:
                     now = time.perf_counter()
                     metrics["train/lr"] = self.optimizer.param_groups[0]["lr"]
-                    metrics["train/samples_per_s"] = tick_samples / max(now - tick, 1e-9)
-                    tick, tick_samples = now, 0
+                    active = now - tick - (paused - tick_paused)  # a pause is not training time
+                    metrics["train/samples_per_s"] = tick_samples / max(active, 1e-9)
+                    tick, tick_samples, tick_paused = now, 0, paused
                     metrics["epoch"] = p.epoch
                     self.logger.log(p.step, metrics)
                     bar.set_postfix(loss=f"{metrics['train/loss']:.4f}")
@@ -377,6 +382,7 @@ class Trainer:
             "best_step": p.best_step,
             "best_val_loss": p.best_val,
             "train_wall_s": round(p.train_wall_s, 2),
+            "train_paused_s": round(p.train_paused_s, 2),
         }
 
     def _due(self, every: int, epoch_end: bool, final: bool) -> bool:

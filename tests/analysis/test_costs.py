@@ -45,9 +45,19 @@ def test_recorded_training_time_wins_over_the_estimate(run):
     assert cost.train_estimated and cost.train_min == pytest.approx(94 / 60)
     assert cost.eval_min == {"chunk25": pytest.approx(2.0), "ensemble": pytest.approx(5.0)}
     info = json.loads((run / "run.json").read_text())
-    (run / "run.json").write_text(json.dumps({**info, "train_wall_s": 600.0}))
+    (run / "run.json").write_text(json.dumps({**info, "train_wall_s": 120.0}))
     cost = run_cost(load_run(run))
-    assert not cost.train_estimated and cost.train_min == pytest.approx(10.0)
+    assert not cost.train_estimated and cost.train_min == pytest.approx(2.0)
+
+
+def test_a_paused_run_from_before_train_paused_s_gets_the_estimate(run):
+    info = json.loads((run / "run.json").read_text())
+    (run / "run.json").write_text(json.dumps({**info, "train_wall_s": 1094.0}))  # the pause counted
+    cost = run_cost(load_run(run))
+    assert cost.train_estimated and cost.train_min == pytest.approx(94 / 60)
+    (run / "run.json").write_text(json.dumps({**info, "train_wall_s": 1094.0, "train_paused_s": 0.0}))
+    cost = run_cost(load_run(run))  # recorded by a trainer that leaves pauses out: what it says holds
+    assert not cost.train_estimated and cost.train_min == pytest.approx(1094 / 60)
 
 
 def test_markdown_has_a_row_per_run_and_the_total(run, tmp_path, capsys):

@@ -307,3 +307,42 @@ def test_a_signal_saves_the_step_it_came_in_and_the_rerun_matches_an_uninterrupt
             load_file(full / "checkpoints/last" / name), load_file(stopped / "checkpoints/last" / name)
         )
     assert _train_losses(stopped) == _train_losses(full)
+
+
+def _state(pid: int) -> str:
+    """The process state letter from /proc/<pid>/stat (`T`: stopped)."""
+    stat = Path(f"/proc/{pid}/stat").read_text()
+    return stat[stat.rindex(")") + 2]
+
+
+def test_a_paused_run_leaves_the_pause_out_of_its_training_time(tiny_dataset: Path, tmp_path: Path):
+    run = tmp_path / "paused"
+    args = [
+        "model=act",
+        "train=smoke",
+        f"task.dataset_dir={tiny_dataset}",
+        "train.epochs=null",
+        "train.max_steps=8",
+        "train.log_every_steps=1",
+        "train.val_every_steps=100",
+        "train.ckpt_every_steps=100",
+        f"hydra.run.dir={run}",
+    ]  # fmt: skip (step 4: no validation)
+    env = {**ENV, "ACT_IACE_KILL_AT": "train_step#3@SIGSTOP"}  # the run stops itself after step 3
+    proc = subprocess.Popen([sys.executable, str(REPO / "train.py"), *args], cwd=tmp_path, env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    deadline = time.monotonic() + 240
+    while _state(proc.pid) != "T":
+        assert proc.poll() is None and time.monotonic() < deadline, "train.py did not stop at step 3"
+        time.sleep(0.1)
+    started = time.monotonic()
+    time.sleep(5.0)
+    os.kill(proc.pid, signal.SIGCONT)
+    _, err = proc.communicate(timeout=240)
+    assert proc.returncode == 0, err[-3000:]
+    info = json.loads((run / "run.json").read_text())
+    assert info["status"] == "complete" and 4.5 <= info["train_paused_s"] <= 5.5
+    assert info["train_wall_s"] < time.monotonic() - started - 4.5  # the pause is not training time
+    rows = [json.loads(line) for line in (run / "metrics.jsonl").read_text().splitlines()]
+    speeds = [r["train/samples_per_s"] for r in rows if "train/samples_per_s" in r]
+    assert len(speeds) == 8 and speeds[3] > 0.3 * max(speeds)  # step 4's interval held the pause
