@@ -1,6 +1,7 @@
 """What each run cost: training precision, seconds per step, training wall time, evaluation minutes.
 
     python -m act_iace.analysis.costs results/cpu [--format md|json]
+    python -m act_iace.analysis.costs results/table --by-task [--grid experiments/conf/grid_table.yaml]
 
 Per run: the code it trained from (run.json's `code` commit, then `code_at_resume`'s when it was resumed
 from another; "+dirty" when the tree had uncommitted changes); `precision` and the machine from run.json
@@ -14,6 +15,11 @@ SIGSTOP pause as training time: for those, a `train_wall_s` over 1.5x the estima
 estimate (marked `~`). Then per evaluation mode the minutes its episodes took
 (`episodes / episodes_per_min` of each `eval/eval_results_<mode>.json`). The last row sums them: the wall
 time the runs took on their machines.
+
+`--by-task` sums instead: a row per task (runs, mean training and evaluation minutes a run, hours in all)
+and the total, the wall time a grid has taken so far. With `--grid <config>` (a grid's sweep:
+`hydra.sweeper.params` model, task, seed) it also says what is left: the (model, task, seed) cells not
+here yet, each at its task's mean minutes a run so far (a task with no cell yet has no estimate: `—`).
 """
 
 from __future__ import annotations
@@ -26,9 +32,11 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+import yaml
+
 from act_iace.analysis.curves import METRICS_FILE, metrics_rows
 from act_iace.analysis.runs import RunRecord, base_model, load_sources, parse_sources
-from act_iace.analysis.table import MODEL_ORDER, TASK_ORDER
+from act_iace.analysis.table import MISSING, MODEL_ORDER, TASK_ORDER
 from act_iace.user_errors import UserError, run_main
 
 CAP = 3.0  # an interval longer than CAP x the median counts as CAP x the median (a pause, not training)
@@ -47,6 +55,9 @@ class RunCost:
     train_estimated: bool  # True: from metrics.jsonl, not run.json's train_wall_s
     eval_min: dict[str, float] = field(default_factory=dict)  # mode tag -> minutes
     code: str | None = None  # "<commit>[+dirty][ / <resume commit>[+dirty]]", short commits
+    model: str | None = None
+    task: str | None = None
+    seed: int | None = None
 
 
 def code_label(run: dict) -> str | None:
@@ -114,6 +125,9 @@ def run_cost(rec: RunRecord) -> RunCost:
         train_estimated=not recorded and train_s is not None,
         eval_min=eval_minutes(rec.path),
         code=code_label(run),
+        model=model,
+        task=run.get("task"),
+        seed=run.get("seed"),
     )
 
 
@@ -162,19 +176,93 @@ def to_markdown(costs: Sequence[RunCost]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def grid_cells(path: Path) -> set[tuple[str, str, int]]:
+    """(model, task, seed) of every cell of a grid config's sweep (`hydra.sweeper.params`)."""
+    try:
+        doc = yaml.safe_load(path.read_text())
+        params = doc["hydra"]["sweeper"]["params"]
+        lists = [str(params[k]).split(",") for k in ("model", "task", "seed")]
+    except (OSError, yaml.YAMLError, KeyError, TypeError) as err:
+        raise UserError(
+            f"{path}: not a grid config with hydra.sweeper.params model, task and seed ({err})"
+        ) from None
+    try:
+        return {(m.strip(), t.strip(), int(s)) for m in lists[0] for t in lists[1] for s in lists[2]}
+    except ValueError as err:
+        raise UserError(f"{path}: hydra.sweeper.params.seed: {err}") from None
+
+
+def by_task(costs: Sequence[RunCost], grid: set[tuple[str, str, int]] | None = None) -> str:
+    """A row per task (the table's order) and the total; with a grid's cells, what is left of it."""
+    modes = sorted({m for c in costs for m in c.eval_min})
+    tasks = {c.task or "?" for c in costs} | ({t for _, t, _ in grid} if grid else set())
+    tasks_in_order = sorted(
+        tasks, key=lambda t: (TASK_ORDER.index(t) if t in TASK_ORDER else len(TASK_ORDER), t)
+    )
+    head = (
+        ["task", "runs", "training (min a run)"] + [f"eval {m} (min a run)" for m in modes] + ["in all (h)"]
+    )
+    if grid is not None:
+        head += ["cells left", "left (h, est.)"]
+    lines = ["| " + " | ".join(head) + " |", "|---|" + "---:|" * (len(head) - 1)]
+    total_h, left_h, left_cells, unknown = 0.0, 0.0, 0, []
+    done = {(c.model, c.task, c.seed) for c in costs}
+    for task in tasks_in_order:
+        runs = [c for c in costs if (c.task or "?") == task]
+        train = [c.train_min for c in runs if c.train_min is not None]
+        per_mode = [[c.eval_min[m] for c in runs if m in c.eval_min] for m in modes]
+        minutes = sum(train) + sum(sum(v) for v in per_mode)
+        total_h += minutes / 60
+        row = [task, str(len(runs)), f"{statistics.mean(train):.1f}" if train else MISSING]
+        row += [f"{statistics.mean(v):.1f}" if v else MISSING for v in per_mode]
+        row += [f"{minutes / 60:.1f}" if runs else MISSING]
+        if grid is not None:
+            left = len({cell for cell in grid if cell[1] == task} - done)
+            left_cells += left
+            if train:  # a cell: the task's mean training plus each mode's mean evaluation
+                cell_min = statistics.mean(train) + sum(statistics.mean(v) for v in per_mode if v)
+                left_h += left * cell_min / 60
+                row += [str(left), f"{left * cell_min / 60:.1f}"]
+            else:
+                unknown.append(task)
+                row += [str(left), MISSING]
+        lines.append("| " + " | ".join(row) + " |")
+    total = ["**total**", str(len(costs)), ""] + [""] * len(modes) + [f"**{total_h:.1f}**"]
+    if grid is not None:
+        total += [str(left_cells), f"**{left_h:.1f}**" + (" + " + MISSING if unknown else "")]
+    lines.append("| " + " | ".join(total) + " |")
+    note = (
+        "\nMinutes a run: training as run.json and metrics.jsonl record it (pauses left out), evaluation "
+        "from each mode's episodes per minute; recording demos not included."
+    )
+    if grid is not None:
+        note += " Left: the grid's cells not yet here, each at its task's mean minutes so far"
+        note += f"; {', '.join(unknown)}: no cell yet, no estimate." if unknown else "."
+    return "\n".join(lines) + "\n" + note + "\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(
         prog="python -m act_iace.analysis.costs", description=__doc__.splitlines()[0]
     )
     ap.add_argument("outputs", nargs="+", help="directories holding run directories; LABEL=DIR for a variant")
     ap.add_argument("--format", choices=["md", "json"], default="md")
+    ap.add_argument("--by-task", action="store_true", help="a row per task and the total (markdown)")
+    ap.add_argument(
+        "--grid", type=Path, default=None, help="with --by-task: a grid config; what is left of it"
+    )
     args = ap.parse_args(argv)
+    if args.grid is not None and not args.by_task:
+        raise UserError(f"--grid {args.grid}: only with --by-task")
+    grid = grid_cells(args.grid) if args.grid is not None else None
     sources = parse_sources(args.outputs)
     records = [r for r in load_sources(sources) if r.run is not None]
     if not records:
         raise UserError(f"{', '.join(str(d) for _, d in sources)}: no run directories (no run.json below it)")
     costs = [run_cost(r) for r in sorted(records, key=_order)]
-    if args.format == "json":
+    if args.by_task:
+        sys.stdout.write(by_task(costs, grid))
+    elif args.format == "json":
         print(json.dumps([asdict(c) for c in costs], indent=1))
     else:
         sys.stdout.write(to_markdown(costs))

@@ -101,3 +101,42 @@ def test_the_code_a_run_trained_from_is_its_start_and_resume_commits(
     assert run_cost(load_run(run)).code == label
     assert main([str(tmp_path)]) == 0
     assert f"| act/lift_board s0 | `{label}` | fp32 |" in capsys.readouterr().out
+
+
+GRID = """\
+hydra:
+  sweeper:
+    params:
+      seed: 0,1
+      task: lift_board,open_lid
+      model: act,iace_split
+"""
+
+
+def test_by_task_sums_a_task_and_says_what_is_left_of_a_grid(run, tmp_path, make_run, capsys):
+    other = make_run(tmp_path, "iace_split", "lift_board", 1, {"grasp": 5, "lift": 4}, kind="sync")
+    write_metrics(other, [0, 30, 60, 90, 120, 150, 180, 210])  # 30 s a logged interval: 210 s in all
+    write_eval(other, "chunk25", 50, 10.0)
+    write_eval(other, "ensemble", 50, 5.0)
+    make_run(tmp_path, "act", "lift_board", 7, {"grasp": 1, "lift": 0}, kind="sync")  # not a grid cell
+    (tmp_path / "grid.yaml").write_text(GRID)
+    assert main([str(tmp_path), "--by-task", "--grid", str(tmp_path / "grid.yaml")]) == 0
+    out = capsys.readouterr().out
+    # lift_board: 2 timed runs (94 s + 210 s of training) and a third with no metrics; evaluation per run:
+    # chunk25 2.0 and 5.0 min, ensemble 5.0 and 10.0 min; 3 runs, 2 of its 4 cells here (act s0, split s1),
+    # 2 left at the means: (94 + 210) / 2 s of training, 3.5 + 7.5 min of evaluation
+    lift = 94 / 60 + 210 / 60 + 2.0 + 5.0 + 5.0 + 10.0
+    left = 2 * ((94 + 210) / 120 + 3.5 + 7.5) / 60
+    row = f"| lift_board | 3 | {(94 + 210) / 120:.1f} | 3.5 | 7.5 | {lift / 60:.1f} | 2 | {left:.1f} |"
+    assert row in out
+    assert "| open_lid | 0 | — | — | — | — | 4 | — |" in out
+    assert f"| **total** | 3 |  |  |  | **{lift / 60:.1f}** | 6 | **{left:.1f}** + — |" in out
+    assert "open_lid: no cell yet, no estimate." in out
+
+
+def test_a_grid_without_a_sweep_is_one_line(run, tmp_path):
+    (tmp_path / "grid.yaml").write_text("hydra: {}\n")
+    with pytest.raises(UserError, match=r"grid\.yaml: not a grid config with hydra\.sweeper\.params"):
+        main([str(tmp_path), "--by-task", "--grid", str(tmp_path / "grid.yaml")])
+    with pytest.raises(UserError, match="--grid .*: only with --by-task"):
+        main([str(tmp_path), "--grid", str(tmp_path / "grid.yaml")])
