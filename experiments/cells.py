@@ -113,6 +113,11 @@ class Demos:
 
         return sum(not episode_path(self.root / self.directory, i).is_file() for i in range(self.episodes))
 
+    @property
+    def summary(self) -> Path:
+        """What record.py wrote of them: seeds, demonstrator success, attempts, its config."""
+        return self.root / self.directory / "record_summary.json"
+
 
 @dataclass
 class Cell:
@@ -141,6 +146,11 @@ class Cell:
     @property
     def results_dir(self) -> Path | None:
         return None if self.results is None else self.results / self.name
+
+    @property
+    def demos_summary(self) -> Path | None:
+        """Where the results keep the record summary of the task's demos: <results>/demos/<task>/."""
+        return None if self.results is None else self.results / "demos" / self.task / "record_summary.json"
 
 
 @dataclass
@@ -367,6 +377,11 @@ def export(cell: Cell, replace: bool) -> list[Path]:
                 old.unlink()
     copied = export_results(cell.run_dir, dest)
     set_primary(dest, cell)
+    kept = cell.demos_summary
+    if cell.demos is not None and kept is not None and cell.demos.summary.is_file():
+        kept.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(cell.demos.summary, kept)  # the same file for every cell of the task
+        copied.append(kept)
     return copied
 
 
@@ -416,8 +431,14 @@ def commit_results(cell: Cell, repo_root: Path, log: Callable[[str], None] = pri
     if not status.strip():
         return False
     tags = ", ".join(m.tag for m in cell.modes or [])
-    paths = [str(rel), *refresh_docs(cell, repo_root, log)]
-    message = f"results: {rel} ({tags})" + (f"; rebuilt {', '.join(paths[1:])}" if paths[1:] else "")
+    paths = [str(rel)]
+    if cell.demos_summary is not None and cell.demos_summary.is_file():
+        summary = str(cell.demos_summary.resolve().relative_to(repo_root.resolve()))
+        if _uncommitted(repo_root, summary):  # new (the task's first cell) or re-recorded
+            paths.append(summary)
+    docs = refresh_docs(cell, repo_root, log)
+    paths += docs
+    message = f"results: {rel} ({tags})" + (f"; rebuilt {', '.join(docs)}" if docs else "")
     subprocess.run([*git, "add", "--", *paths], check=True)
     subprocess.run([*git, "commit", "-q", "-m", message, "--", *paths], check=True)
     log(f"  committed {' '.join(paths)}")

@@ -405,3 +405,25 @@ def test_a_step_that_fails_raises_as_subprocess_run_does(tmp_path):
     with pytest.raises(subprocess.CalledProcessError) as failed:
         cells.run_step([sys.executable, "-c", "raise SystemExit(3)"], tmp_path)
     assert failed.value.returncode == 3
+
+
+def test_the_first_cell_of_a_task_commits_its_demos_record_summary(tmp_path, monkeypatch, git_repo):
+    repo, git = tmp_path, git_repo
+    data = repo / "data" / "lift_board"
+    data.mkdir(parents=True)
+    (data / "record_summary.json").write_text(json.dumps({"task": "lift_board", "recorded": 50}))
+    fake_run_cell_steps(monkeypatch)
+    demos = Demos(Path("data/lift_board"), episodes=0, root=repo)  # nothing to record
+    show = [*git, "show", "--name-only", "--format=%s", "HEAD"]
+    assert run_cell(grid_cell(tmp_path, commit=True, demos=demos), repo, log=print) == "train"
+    first = subprocess.run(show, check=True, capture_output=True, text=True).stdout.splitlines()
+    assert first[0] == "results: results/act_lift_board_s0 (chunk25, ensemble)"
+    assert "results/demos/lift_board/record_summary.json" in first
+    kept = json.loads((repo / "results/demos/lift_board/record_summary.json").read_text())
+    assert kept == {"task": "lift_board", "recorded": 50}
+    seed1 = Cell("act", "lift_board", 1, tmp_path / "outputs", train_overrides=["train=cpu"], modes=MODES,
+                 episodes=2, results=tmp_path / "results", demos=demos, commit=True)  # fmt: skip
+    assert run_cell(seed1, repo, log=print) == "train"
+    second = subprocess.run(show, check=True, capture_output=True, text=True).stdout.splitlines()
+    assert second[0] == "results: results/act_lift_board_s1 (chunk25, ensemble)"
+    assert not any("record_summary" in line for line in second)  # unchanged: committed with the first
