@@ -16,7 +16,10 @@ Two kinds of cell:
   this cell, of at least ``episodes`` episodes (the layout experiments/learn.py writes too). A trained run
   missing some modes only evaluates those. ``<results>/<cell>/`` always describes one training run: when
   the run here is a different one (run.json's start time and host differ), it is evaluated in every mode
-  and replaces it.
+  and replaces it. ``snapshots`` names checkpoints kept along the way (``train.keep_every_steps``:
+  ``step_003400``, ...) that are evaluated in every mode too, each kept as
+  ``eval/snapshots/<checkpoint>/eval_results_<tag>.json`` (the tables read only ``eval/``'s own files).
+  Snapshots need the run's weights: a cell whose results came from another machine keeps what it has.
 """
 
 from __future__ import annotations
@@ -44,7 +47,13 @@ ACTIONS = ("skip", "export", "eval", "resume", "train")
 RECORD, TRAIN, EVAL = "record.py", "train.py", "eval.py"  # the entry points a cell runs
 # the small outputs a results directory keeps (DESIGN: results are data in the repository; never weights)
 RESULT_FILES = ("run.json", "config.yaml", "split.json", "norm_stats.json", "metrics.jsonl", "learn.json",
-                "learn.png", "eval/eval_results.json", "eval/eval_results_*.json")  # fmt: skip
+                "learn.png", "eval/eval_results.json", "eval/eval_results_*.json",
+                "eval/snapshots/*/eval_results_*.json")  # fmt: skip
+
+
+def snapshot_results_name(checkpoint: str, tag: str) -> str:
+    """Where a cell keeps a snapshot's results in a mode, relative to its run (or results) directory."""
+    return f"eval/snapshots/{checkpoint}/" + results_name(tag).removeprefix("eval/")
 
 
 def export_results(run: Path, dest: Path) -> list[Path]:
@@ -133,6 +142,9 @@ class Cell:
     results: Path | None = None  # export to <results>/<name> (modes only)
     demos: Demos | None = None  # record these first when some are missing; train on them
     commit: bool = False  # git-commit <results>/<name> once it is complete
+    snapshots: tuple[
+        str, ...
+    ] = ()  # other checkpoints evaluated in every mode (modes only), e.g. step_003400
     refresh: tuple[str, ...] = ()  # with commit: markdown files whose generated blocks go into that commit
 
     @property
@@ -158,6 +170,7 @@ class Plan:
     action: str  # one of ACTIONS
     record: bool = False  # record the missing demos first
     evaluate: list[EvalMode] = field(default_factory=list)  # modes to evaluate (grid cells)
+    snapshots: list[tuple[str, EvalMode]] = field(default_factory=list)  # (checkpoint, mode) evaluated after
     replace: bool = False  # the results directory holds another training run: clear it before export
     restart: bool = False  # a started run with no checkpoint to resume (killed early): clear it, train
     note: str = ""
@@ -171,14 +184,17 @@ def _read_json(path: Path) -> dict[str, Any] | None:
     return data if isinstance(data, dict) else None
 
 
-def evaluated(directory: Path | None, cell: Cell) -> list[str]:
+def evaluated(directory: Path | None, cell: Cell, snapshot: str | None = None) -> list[str]:
     """Tags of the cell's modes with a valid results file in `directory`: this cell's model, task and
-    seed, the checkpoint asked for, executed in that mode, at least `cell.episodes` episodes."""
+    seed, the checkpoint asked for (`snapshot`'s, when given), executed in that mode, at least
+    `cell.episodes` episodes."""
     if directory is None or cell.modes is None:
         return []
+    checkpoint = cell.checkpoint if snapshot is None else snapshot
     done = []
     for m in cell.modes:
-        path = directory / results_name(m.tag)
+        name = results_name(m.tag) if snapshot is None else snapshot_results_name(snapshot, m.tag)
+        path = directory / name
         doc = _read_json(path)
         try:
             r = parse_eval_results(doc, str(path)) if doc is not None else None
@@ -186,7 +202,7 @@ def evaluated(directory: Path | None, cell: Cell) -> list[str]:
             r = None
         if r is None or (r.model, r.task, r.seed) != (cell.model, cell.task, cell.seed):
             continue
-        if r.episodes >= cell.episodes and r.checkpoint == cell.checkpoint and m.matches(doc):
+        if r.episodes >= cell.episodes and r.checkpoint == checkpoint and m.matches(doc):
             done.append(m.tag)
     return done
 
@@ -255,25 +271,59 @@ def plan(cell: Cell) -> Plan:
             check_variant(cell, directory)
     tags = [m.tag for m in cell.modes]
     in_results = evaluated(res_dir, cell)
-    if res_dir is not None and set(tags) <= set(in_results):
-        return Plan("skip", note=f"{res_dir} has {', '.join(tags)}")
     run = _read_json(cell.run_dir / "run.json")
+    complete = run is not None and run.get("status") == "complete"
     same = same_training(cell.run_dir, res_dir)
+    if res_dir is not None and set(tags) <= set(in_results):
+        snaps = _snapshots_todo(cell, res_dir if same else None)
+        note = f"{res_dir} has {', '.join(tags)}"
+        if not snaps:
+            return Plan("skip", note=note)
+        if not (same and complete):  # the weights of that training are not here
+            missing = ", ".join(sorted({s for s, _ in snaps}))
+            return Plan(
+                "skip", note=f"{note}; snapshots {missing} not evaluated: that training's run is not here"
+            )
+        _check_checkpoints(cell, [s for s, _ in snaps], [m for _, m in snaps])
+        return Plan("eval", snapshots=snaps, note=note)
     replace = res_dir is not None and res_dir.is_dir() and not same  # never mix two trainings' results
-    if run is None or run.get("status") != "complete":
+    if not complete:
         record = cell.demos is not None and cell.demos.missing() > 0
         action, restart = _start_or_resume(cell, run is not None)
-        return Plan(action, record=record, evaluate=list(cell.modes), replace=replace, restart=restart)
+        snaps = [(s, m) for s in cell.snapshots for m in cell.modes]
+        return Plan(action, record=record, evaluate=list(cell.modes), snapshots=snaps, replace=replace,
+                    restart=restart)  # fmt: skip
     usable = set(evaluated(cell.run_dir, cell)) | (set(in_results) if same else set())
     todo = [m for m in cell.modes if m.tag not in usable]
-    if not todo:
+    snaps = _snapshots_todo(cell, res_dir if same else None)
+    if not todo and not snaps:
         return Plan("export" if res_dir is not None else "skip", replace=replace)
-    if not (cell.run_dir / "checkpoints" / cell.checkpoint).is_dir():
-        raise UserError(
-            f"grid {cell.name}: {cell.run_dir} is trained but has no checkpoints/{cell.checkpoint} to "
-            f"evaluate {', '.join(m.tag for m in todo)}; remove the run directory to train the cell again"
-        )
-    return Plan("eval", evaluate=todo, replace=replace)
+    if todo:
+        _check_checkpoints(cell, [cell.checkpoint], todo)
+    if snaps:
+        _check_checkpoints(cell, [s for s, _ in snaps], [m for _, m in snaps])
+    return Plan("eval", evaluate=todo, snapshots=snaps, replace=replace)
+
+
+def _snapshots_todo(cell: Cell, results: Path | None) -> list[tuple[str, EvalMode]]:
+    """The (snapshot, mode) evaluations neither the run directory nor `results` (None: not this training's)
+    holds yet."""
+    todo = []
+    for snap in cell.snapshots:
+        usable = set(evaluated(cell.run_dir, cell, snap)) | set(evaluated(results, cell, snap))
+        todo += [(snap, m) for m in cell.modes or [] if m.tag not in usable]
+    return todo
+
+
+def _check_checkpoints(cell: Cell, checkpoints: Sequence[str], modes: Sequence[EvalMode]) -> None:
+    for name in dict.fromkeys(checkpoints):
+        if not (cell.run_dir / "checkpoints" / name).is_dir():
+            keep = " (train.keep_every_steps keeps snapshots)" if name != cell.checkpoint else ""
+            raise UserError(
+                f"grid {cell.name}: {cell.run_dir} is trained but has no checkpoints/{name}{keep} to "
+                f"evaluate {', '.join(dict.fromkeys(m.tag for m in modes))}; remove the run directory to "
+                "train the cell again"
+            )
 
 
 def _plan_single(cell: Cell) -> Plan:
@@ -313,7 +363,11 @@ def clear_run_dir(run_dir: Path) -> None:
 
 def commands(cell: Cell, todo: str | Plan, python: str = sys.executable) -> list[list[str]]:
     """The subprocess command lines of a plan (or of an action, for every mode), run from the repo root."""
-    p = todo if isinstance(todo, Plan) else Plan(todo, evaluate=list(cell.modes or []))
+    if isinstance(todo, Plan):
+        p = todo
+    else:
+        modes = list(cell.modes or [])
+        p = Plan(todo, evaluate=modes, snapshots=[(s, m) for s in cell.snapshots for m in modes])
     if p.action not in ACTIONS:
         raise ValueError(f"grid: unknown action {p.action!r}; known: {', '.join(ACTIONS)}")
     run_dir = str(cell.run_dir)
@@ -335,26 +389,33 @@ def commands(cell: Cell, todo: str | Plan, python: str = sys.executable) -> list
         return cmds
     if cell.modes is None:
         return [*cmds, [python, EVAL, f"run_dir={run_dir}", *cell.eval_overrides]]
-    for m in p.evaluate:
+    for checkpoint, m in [(cell.checkpoint, m) for m in p.evaluate] + p.snapshots:
         head = [
             python,
             EVAL,
             f"run_dir={run_dir}",
-            f"checkpoint={cell.checkpoint}",
+            f"checkpoint={checkpoint}",
             f"episodes={cell.episodes}",
         ]
         cmds.append([*head, *m.overrides(), "fresh=true", *cell.eval_overrides])
     return cmds
 
 
-def keep_mode(run_dir: Path, mode: EvalMode) -> Path:
-    """After eval.py in `mode`: keep its eval_results.json as eval_results_<tag>.json (eval.py overwrites
-    eval_results.json and episodes.jsonl on every call)."""
-    src, kept = run_dir / results_name(), run_dir / results_name(mode.tag)
+def keep_mode(run_dir: Path, mode: EvalMode, snapshot: str | None = None) -> Path:
+    """After eval.py in `mode`: keep its eval_results.json as eval_results_<tag>.json, or a snapshot's
+    as eval/snapshots/<snapshot>/eval_results_<tag>.json (eval.py overwrites eval_results.json and
+    episodes.jsonl on every call)."""
+    src = run_dir / results_name()
+    kept = run_dir / (
+        results_name(mode.tag) if snapshot is None else snapshot_results_name(snapshot, mode.tag)
+    )
     doc = _read_json(src)
     if doc is None or not mode.matches(doc):
         found = None if doc is None else doc.get("execution")
         raise UserError(f"{src}: not the results of a {mode.tag} evaluation (execution: {found})")
+    if snapshot is not None and doc.get("checkpoint") != snapshot:
+        raise UserError(f"{src}: the results of checkpoint {doc.get('checkpoint')}, not of {snapshot}")
+    kept.parent.mkdir(parents=True, exist_ok=True)
     shutil.copyfile(src, kept)
     return kept
 
@@ -472,6 +533,9 @@ def describe(cell: Cell, p: Plan) -> str:
         )
     if p.evaluate:
         parts.append(f"evaluate {', '.join(m.tag for m in p.evaluate)} on {cell.episodes} episodes")
+    if p.snapshots:
+        snaps = ", ".join(dict.fromkeys(s for s, _ in p.snapshots))
+        parts.append(f"evaluate snapshots {snaps} ({len(p.snapshots)} evaluations)")
     if p.action in ("export", "eval", "resume", "train") and cell.results_dir is not None:
         parts.append(f"{'replace' if p.replace else 'export to'} {cell.results_dir}")
     detail = f" ({'; '.join(parts)})" if parts else f" ({cell.run_dir})"
@@ -526,7 +590,7 @@ def run_cell(cell: Cell, repo_root: Path, dry_run: bool = False, log: Callable[[
     p = plan(cell)
     log(describe(cell, p))
     cmds = commands(cell, p)
-    modes = iter(p.evaluate)
+    evals = iter([(m, None) for m in p.evaluate] + [(m, s) for s, m in p.snapshots])
     if p.restart and not dry_run:
         clear_run_dir(cell.run_dir)
     for cmd in cmds:
@@ -540,7 +604,7 @@ def run_cell(cell: Cell, repo_root: Path, dry_run: bool = False, log: Callable[[
             continue
         run_step(cmd, repo_root)
         if cmd[1] == EVAL and cell.modes is not None:
-            keep_mode(cell.run_dir, next(modes))
+            keep_mode(cell.run_dir, *next(evals))
     if dry_run or cell.modes is None:
         return p.action
     if p.action != "skip":

@@ -56,6 +56,9 @@ def cell_from_config(cfg: DictConfig) -> Cell:
     for name in refresh if cfg.commit else []:
         if not (REPO_ROOT / name).is_file():
             raise UserError(f"refresh: {name}: no such file in {REPO_ROOT}")
+    snapshots = [str(s) for s in parse_list(cfg.snapshots or [])]
+    if str(cfg.checkpoint) in snapshots or len(set(snapshots)) < len(snapshots):
+        raise UserError(f"snapshots: {snapshots} names a checkpoint twice (checkpoint: {cfg.checkpoint})")
     repo = lambda p: REPO_ROOT / p  # noqa: E731 (steps run from the repository root)
     data = _path(str(cfg.data)) / str(cfg.task)
     return Cell(
@@ -72,6 +75,7 @@ def cell_from_config(cfg: DictConfig) -> Cell:
         demos=Demos(data, _positive(cfg, "demos"), tuple(parse_list(cfg.record_args)), root=REPO_ROOT),
         commit=cfg.commit,
         refresh=tuple(refresh),
+        snapshots=tuple(snapshots),
     )
 
 

@@ -13,10 +13,10 @@ marker:
     <!-- end generated -->
 
 The command is one of the results tools (`table`, `paper_table`, `paired`, `seed_spread`, `seed_power`,
-`costs`, `claims`, `power`, `curves`, `race`; TOOLS below), run in-process from the current directory (the
-repository root), and the block holds exactly what it prints. Prose around a block stays the author's;
-the numbers inside it cannot go stale without `--check` saying so (the test suite runs it on README.md
-and docs/results.md). A file is rewritten atomically, and only when a block changed.
+`costs`, `claims`, `power`, `curves`, `length`, `race`; TOOLS below), run in-process from the current
+directory (the repository root), and the block holds exactly what it prints. Prose around a block stays
+the author's; the numbers inside it cannot go stale without `--check` saying so (the test suite runs it
+on README.md and docs/results.md). A file is rewritten atomically, and only when a block changed.
 """
 
 from __future__ import annotations
@@ -40,6 +40,7 @@ TOOLS = (
     "claims",
     "costs",
     "curves",
+    "length",
     "paired",
     "paper_table",
     "power",

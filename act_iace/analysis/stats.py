@@ -234,7 +234,7 @@ def mean_interval(diffs: Sequence[float], confidence: float = 0.95) -> tuple[flo
     """Student's t interval for the mean of `diffs` (one value per unit), from scipy.stats.ttest_1samp;
     (nan, nan) with fewer than two units or no spread (a t interval needs an estimate of the variance)."""
     d = np.asarray(diffs, dtype=float)
-    if d.size < 2 or float(np.std(d)) == 0.0:
+    if d.size < 2 or float(np.ptp(d)) == 0.0:  # all equal (np.std can leave ~1e-17 of rounding)
         return math.nan, math.nan
     ci = _scipy_stats.ttest_1samp(d, 0.0).confidence_interval(confidence)
     return float(ci.low), float(ci.high)

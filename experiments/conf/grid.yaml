@@ -19,6 +19,8 @@ eval_weights: [raw]  # [raw, ema]: also each mode of the checkpoint's EMA weight
                      # train.ema_decay), kept as eval/eval_results_<mode>_ema.json
 episodes: 50         # evaluation episodes per mode (seeds from 100000; a result with more is kept)
 checkpoint: last     # what each mode evaluates
+snapshots: []        # other checkpoints evaluated in every mode too, e.g. [step_003400] (a run trained with
+                     # train.keep_every_steps), kept as eval/snapshots/<checkpoint>/eval_results_<mode>.json
 outputs: outputs/grid    # run directories (checkpoints stay here, git-ignored)
 results: results/cpu     # small outputs per cell; null: keep them in the run directory only
 data: data               # demos of a task go to <data>/<task> (the task YAMLs' dataset_dir)

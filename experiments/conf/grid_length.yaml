@@ -5,14 +5,13 @@
 # policy kept every 3400 steps (checkpoints/step_003400, _006800, _010200, _013600), and an EMA of decay
 # 0.999 beside the raw weights (the default warmup, ema_power 0.75). The EMA does not change how the raw
 # weights train (docs/training.md, "EMA"): every policy checkpoint also holds ema/. Each cell evaluates its
-# last checkpoint in both execution modes, raw and EMA: eval/eval_results_{chunk25,ensemble}[_ema].json.
+# last checkpoint (4x) in both execution modes, raw and EMA: eval/eval_results_{chunk25,ensemble}[_ema].json,
+# and the same four of the 1x and 2x snapshots: eval/snapshots/step_00{3400,6800}/eval_results_*.json.
 #   what would run:   python experiments/grid.py -m --config-name grid_length dry_run=true
 #   the tables:       python -m act_iace.analysis.table results/length --mode chunk25      (and chunk25_ema)
-#   a snapshot:       python eval.py weights=ema episodes=50 \
-#                       checkpoint=outputs/grid-length/act_handover_can_s0/checkpoints/step_003400
-#                     (results in that checkpoint's ema/eval/; with weights=raw in its eval/)
+#   the lengths:      python -m act_iace.analysis.length results/length results/length-1x
 #   the 1x arm:       python experiments/grid.py -m --config-name grid_length outputs=outputs/grid-length-1x \
-#                       results=results/length-1x "train_overrides=[train.ema_decay=0.999]"
+#                       results=results/length-1x 'train_overrides=["train.ema_decay=0.999"]' 'snapshots=[]'
 #                     (the `cpu` profile as it is, with the EMA: on the same CPU and code its raw weights
 #                     are those results/table's handover_can cells were trained to)
 defaults:
@@ -23,6 +22,7 @@ train: cpu
 train_overrides: [train.max_steps=13600, train.warmup_steps=400, train.keep_every_steps=3400,
                   train.ema_decay=0.999]
 eval_weights: [raw, ema]
+snapshots: [step_003400, step_006800]
 outputs: outputs/grid-length
 results: results/length
 refresh: []

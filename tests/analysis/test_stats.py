@@ -1,6 +1,14 @@
+import math
+
 import pytest
 
-from act_iace.analysis.stats import mcnemar_exact_p, paired_difference_interval, pool_seeds, wilson_interval
+from act_iace.analysis.stats import (
+    mcnemar_exact_p,
+    mean_interval,
+    paired_difference_interval,
+    pool_seeds,
+    wilson_interval,
+)
 
 
 @pytest.mark.parametrize(
@@ -120,3 +128,8 @@ def test_sign_flip_exact_and_drawn():
     signs = ((np.arange(2**n)[:, None] >> np.arange(n)) & 1) * 2 - 1  # every sign pattern
     exact = np.mean(np.abs((signs * big).mean(axis=1)) >= abs(big.mean()) - 1e-12)
     assert drawn == pytest.approx(exact, abs=0.01)
+
+
+def test_equal_differences_have_no_t_interval_whatever_the_rounding():
+    lo, hi = mean_interval([0.2, 0.2, 0.2])  # np.std leaves ~3e-17 here; the interval is undefined
+    assert math.isnan(lo) and math.isnan(hi)

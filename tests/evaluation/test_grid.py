@@ -19,6 +19,7 @@ from experiments.cells import (
     EvalMode,
     commands,
     export,
+    keep_mode,
     override_conflicts,
     parse_list,
     plan,
@@ -254,7 +255,8 @@ def fake_steps(calls):
             args = dict(a.split("=", 1) for a in cmd[2:])
             tag = "ensemble" if args["mode"] == "ensemble" else f"chunk{args['chunk_steps']}"
             out = Path(args["run_dir"]) / "eval" / "eval_results.json"
-            out.write_text(json.dumps(results_doc(tag, episodes=int(args["episodes"]))))
+            doc = results_doc(tag, episodes=int(args["episodes"]), checkpoint=args.get("checkpoint", "last"))
+            out.write_text(json.dumps(doc))
         else:
             return real(cmd, cwd=cwd, check=check, **kw)
         return subprocess.CompletedProcess(cmd, 0)
@@ -427,3 +429,58 @@ def test_the_first_cell_of_a_task_commits_its_demos_record_summary(tmp_path, mon
     second = subprocess.run(show, check=True, capture_output=True, text=True).stdout.splitlines()
     assert second[0] == "results: results/act_lift_board_s1 (chunk25, ensemble)"
     assert not any("record_summary" in line for line in second)  # unchanged: committed with the first
+
+
+# ---- snapshots: checkpoints kept along the way, evaluated in every mode ------------------------------
+
+
+def test_a_trained_run_evaluates_its_snapshots_in_every_mode_after_the_last_checkpoint(tmp_path, monkeypatch):
+    cell = grid_cell(tmp_path, snapshots=("step_000002",))
+    p = plan(cell)
+    assert p.action == "train" and p.snapshots == [("step_000002", m) for m in MODES]
+    calls = fake_run_cell_steps(monkeypatch)
+    assert run_cell(cell, tmp_path, log=print) == "train"
+    assert calls == ["train.py", "eval.py", "eval.py", "eval.py", "eval.py"]
+    for tag in ("chunk25", "ensemble"):
+        kept = cell.results_dir / "eval" / "snapshots" / "step_000002" / f"eval_results_{tag}.json"
+        doc = json.loads(kept.read_text())
+        assert doc["checkpoint"] == "step_000002" and doc["execution"] == EXECUTION[tag]
+        assert (
+            json.loads((cell.results_dir / f"eval/eval_results_{tag}.json").read_text())["checkpoint"]
+            == "last"
+        )
+    primary = json.loads((cell.results_dir / "eval/eval_results.json").read_text())
+    assert primary["checkpoint"] == "last" and primary["execution"] == EXECUTION["chunk25"]
+    assert plan(cell).action == "skip"  # everything there
+
+
+def test_a_snapshot_added_later_is_evaluated_alone_where_the_run_is(tmp_path):
+    cell = grid_cell(tmp_path)
+    write_cell_dir(cell.results_dir, ["chunk25", "ensemble"])
+    write_cell_dir(cell.run_dir, ["chunk25", "ensemble"])
+    assert plan(cell).action == "skip"
+    later = grid_cell(tmp_path, snapshots=("step_000002",))
+    with pytest.raises(
+        UserError, match=r"no checkpoints/step_000002 \(train\.keep_every_steps keeps snapshots\)"
+    ):
+        plan(later)
+    (cell.run_dir / "checkpoints" / "step_000002").mkdir(parents=True)
+    p = plan(later)
+    assert p.action == "eval" and p.evaluate == [] and [s for s, _ in p.snapshots] == ["step_000002"] * 2
+    cmds = commands(later, p, python="py")
+    assert [c[3] for c in cmds] == ["checkpoint=step_000002"] * 2
+    # results from another machine: their training's weights are not here, so the snapshots wait
+    write_cell_dir(cell.results_dir, ["chunk25", "ensemble"], run={**RUN, "started": "t1"})
+    p = plan(later)
+    assert (
+        p.action == "skip"
+        and "snapshots step_000002 not evaluated: that training's run is not here" in p.note
+    )
+
+
+def test_a_snapshot_result_of_another_checkpoint_is_refused(tmp_path):
+    cell = grid_cell(tmp_path, snapshots=("step_000002",))
+    write_cell_dir(cell.run_dir)
+    (cell.run_dir / "eval" / "eval_results.json").write_text(json.dumps(results_doc("chunk25")))
+    with pytest.raises(UserError, match="the results of checkpoint last, not of step_000002"):
+        keep_mode(cell.run_dir, MODES[0], "step_000002")
