@@ -90,8 +90,12 @@ def test_the_length_grid_trains_4x_with_an_ema_and_evaluates_both_weights(tmp_pa
         "train.ema_decay=0.999" in line
         for line in train
     )
+    assert all("evaluate snapshots step_003400, step_006800 (8 evaluations)" in p for p in plans)
     evals = [line for line in r.stdout.splitlines() if " eval.py " in line]
-    assert sum("weights=ema" in line for line in evals) == 12 and len(evals) == 24
+    # per cell: the last checkpoint and the 1x and 2x snapshots, each in 2 modes x 2 weights
+    assert sum("weights=ema" in line for line in evals) == 36 and len(evals) == 72
+    for snapshot in ("step_003400", "step_006800"):
+        assert sum(f"checkpoint={snapshot} " in line for line in evals) == 24
 
 
 @pytest.mark.parametrize(
