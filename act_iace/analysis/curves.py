@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from act_iace.analysis.plots import save_figure
 from act_iace.analysis.runs import RunRecord, load_sources, parse_sources
 from act_iace.analysis.table import MODEL_ORDER, TASK_ORDER, ordered
 from act_iace.user_errors import UserError, run_main
@@ -195,11 +196,7 @@ def main(argv: list[str] | None = None) -> int:
         import matplotlib
 
         matplotlib.use("Agg")  # a file, never a window (a notebook calls curves_figure with its own backend)
-        fig = curves_figure(curves, args.metric, args.smooth, args.log_y)
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        tmp = args.out.with_name(args.out.stem + ".tmp" + args.out.suffix)
-        fig.savefig(tmp, dpi=110)
-        tmp.replace(args.out)
+        save_figure(curves_figure(curves, args.metric, args.smooth, args.log_y), args.out)
         print(f"wrote {args.out} ({len(curves)} runs, {len({c.task for c in curves})} tasks)")
     return 0
 

@@ -39,11 +39,11 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy import stats as scipy_stats
 
 from act_iace.analysis.paired import outcomes
+from act_iace.analysis.plots import save_figure
 from act_iace.analysis.runs import EvalResult, parse_eval_results
-from act_iace.analysis.stats import mean_interval, sign_flip_p
+from act_iace.analysis.stats import mean_interval, seed_variance_ratio, sign_flip_p
 from act_iace.analysis.table import mode_title
 from act_iace.user_errors import UserError, run_main
 
@@ -179,14 +179,7 @@ def _cell(point: Point, results: dict[int, EvalResult]) -> Cell:
     succ = [results[s].successes for s in seeds]
     eps = [results[s].episodes for s in seeds]
     rates = [k / n for k, n in zip(succ, eps)]
-    ratio = chi2_p = math.nan
-    if len(seeds) >= 2:
-        pooled = sum(succ) / sum(eps)
-        binomial = pooled * (1 - pooled) / float(np.mean(eps))
-        if binomial > 0:
-            ratio = float(np.var(rates, ddof=1)) / binomial
-        table = np.array([succ, [n - k for k, n in zip(succ, eps)]])
-        chi2_p = 1.0 if (table.sum(axis=1) == 0).any() else float(scipy_stats.chi2_contingency(table)[1])
+    ratio, chi2_p = seed_variance_ratio(succ, eps) if len(seeds) >= 2 else (math.nan, math.nan)
     return Cell(point.model, point.mode, point.weights, point.length.label, seeds, rates, min(eps),
                 float(np.mean(rates)), ratio, chi2_p)  # fmt: skip
 
@@ -342,11 +335,7 @@ def figure(rep: LengthReport, path: Path) -> None:
     axes[0][0].set_ylabel("success (%)", fontsize=8)
     axes[0][0].legend(fontsize=7)
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp.png")
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    tmp.replace(path)
+    save_figure(fig, path)
 
 
 def _finite(x: object) -> object:

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from act_iace.analysis.paired import index_results
+from act_iace.analysis.plots import save_figure
 from act_iace.analysis.runs import RunRecord, load_sources, parse_sources, parse_train_seeds
 from act_iace.analysis.table import MISSING, MODEL_ORDER, TASK_ORDER, mode_title, ordered
 from act_iace.user_errors import UserError, run_main
@@ -132,11 +133,7 @@ def seed_dots(tables: Sequence[PaperTable], path: Path) -> None:
             ax.tick_params(axis="y", labelsize=7)
         row[0].set_ylabel("success (%)", fontsize=8)
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp.png")
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    tmp.replace(path)
+    save_figure(fig, path)
 
 
 def main(argv: list[str] | None = None) -> int:

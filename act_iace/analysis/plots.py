@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -40,3 +41,15 @@ def success_bars(table: ResultsTable, column: str = "last", axes: Any = None) ->
         ax.set_ylim(0, 105)
     axes[0].set_ylabel("success (%)")
     return axes
+
+
+def save_figure(fig: Any, path: Path, dpi: int = 110) -> None:
+    """Write `fig` to `path` (its folder made) through a temporary file, so that a kill leaves the old
+    figure or the new one, never half of one; then close it."""
+    import matplotlib.pyplot as plt
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.stem + ".tmp" + path.suffix)
+    fig.savefig(tmp, dpi=dpi)
+    plt.close(fig)
+    tmp.replace(path)

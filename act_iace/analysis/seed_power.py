@@ -43,7 +43,7 @@ from scipy import stats
 
 from act_iace.analysis.paired import index_results, outcomes
 from act_iace.analysis.runs import RunRecord, load_sources, parse_sources
-from act_iace.analysis.stats import mcnemar_exact_p
+from act_iace.analysis.stats import mcnemar_exact_p, seed_variance_ratio
 from act_iace.analysis.table import MODEL_ORDER, TASK_ORDER, mode_title
 from act_iace.user_errors import UserError, run_main
 
@@ -100,12 +100,7 @@ def spread(records: Sequence[RunRecord]) -> tuple[list[SpreadRow], list[TaskSpre
         succ = [by_seed[s].successes for s in seeds]
         eps = [by_seed[s].episodes for s in seeds]
         rates = [k / n for k, n in zip(succ, eps)]
-        pooled = sum(succ) / sum(eps)  # under "the seed does not matter", every run's rate
-        binomial = pooled * (1 - pooled) / float(np.mean(eps))
-        var = float(np.var(rates, ddof=1))
-        ratio = var / binomial if binomial > 0 else math.nan
-        table = np.array([succ, [n - k for k, n in zip(succ, eps)]])
-        chi2_p = 1.0 if (table.sum(axis=1) == 0).any() else float(stats.chi2_contingency(table)[1])
+        ratio, chi2_p = seed_variance_ratio(succ, eps)
         rows.append(SpreadRow(task, model, seeds, rates, min(eps), ratio, chi2_p))
 
     def rank(name: str, known: Sequence[str]) -> int:

@@ -248,3 +248,22 @@ def holm(p_values: Sequence[float]) -> list[float]:
     from statsmodels.stats.multitest import multipletests  # statsmodels is slow to import
 
     return [float(p) for p in multipletests(list(p_values), method="holm")[1]]
+
+
+def seed_variance_ratio(successes: Sequence[int], episodes: Sequence[int]) -> tuple[float, float]:
+    """How far the training seed moves a model: the variance of several runs' success rates (one per
+    training seed, `successes[i]` of `episodes[i]`) over the binomial variance one run's episodes give at
+    the runs' pooled rate (about 1 when the seed does not matter; nan when that rate is 0 or 1), and the
+    chi-square p that the runs' rates are equal (scipy.stats.chi2_contingency; 1 when no run or every run
+    succeeded). Needs two runs or more."""
+    if len(successes) < 2 or len(successes) != len(episodes):
+        raise ValueError(
+            f"seed_variance_ratio: needs two runs or more, got {len(successes)} / {len(episodes)}"
+        )
+    rates = [k / n for k, n in zip(successes, episodes)]
+    pooled = sum(successes) / sum(episodes)  # under "the seed does not matter", every run's rate
+    binomial = pooled * (1 - pooled) / float(np.mean(episodes))
+    ratio = float(np.var(rates, ddof=1)) / binomial if binomial > 0 else math.nan
+    table = np.array([list(successes), [n - k for k, n in zip(successes, episodes)]])
+    chi2_p = 1.0 if (table.sum(axis=1) == 0).any() else float(_scipy_stats.chi2_contingency(table)[1])
+    return ratio, chi2_p
