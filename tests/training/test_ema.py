@@ -83,6 +83,7 @@ def test_raw_weights_losses_and_metrics_are_bit_identical_with_the_ema_on(runs):
     assert meta_on.pop("ema")["updates"] == STEPS
     for meta in (meta_on, meta_off):
         meta["progress"].pop("train_wall_s")  # wall-clock time
+        meta["progress"].pop("train_paused_s")  # wall-clock too (0 unless the test was paused)
     assert meta_on["progress"] == meta_off["progress"] and meta_on["scheduler"] == meta_off["scheduler"]
 
 
