@@ -41,12 +41,15 @@ def _child(run_s: float) -> subprocess.Popen:
 def test_a_stopped_process_counts_the_pause():
     proc = _child(run_s=2.0)
     time.sleep(0.3)
+    stopped = time.monotonic()
     os.kill(proc.pid, signal.SIGSTOP)
     time.sleep(3.0)
     os.kill(proc.pid, signal.SIGCONT)
+    pause = time.monotonic() - stopped  # at least 3 s; more if this process was late to wake
     out, _ = proc.communicate(timeout=30)
     assert proc.returncode == 0
-    assert 2.5 <= float(out) <= 3.5  # the 3 s pause, less a tick at most; the 2 s of running not counted
+    # the pause within a tick (0.25 s) either way, plus the child's wake-up; the 2 s of running not counted
+    assert pause - 0.3 <= float(out) <= pause + 0.5
 
 
 def test_a_running_process_has_no_pause():

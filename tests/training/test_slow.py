@@ -335,14 +335,16 @@ def test_a_paused_run_leaves_the_pause_out_of_its_training_time(tiny_dataset: Pa
     while _state(proc.pid) != "T":
         assert proc.poll() is None and time.monotonic() < deadline, "train.py did not stop at step 3"
         time.sleep(0.1)
-    started = time.monotonic()
+    seen = time.monotonic()  # stopped by now, for 0.1 s at most before (the poll)
     time.sleep(5.0)
     os.kill(proc.pid, signal.SIGCONT)
+    pause = time.monotonic() - seen
     _, err = proc.communicate(timeout=240)
     assert proc.returncode == 0, err[-3000:]
     info = json.loads((run / "run.json").read_text())
-    assert info["status"] == "complete" and 4.5 <= info["train_paused_s"] <= 5.5
-    assert info["train_wall_s"] < time.monotonic() - started - 4.5  # the pause is not training time
+    assert info["status"] == "complete" and pause - 0.3 <= info["train_paused_s"] <= pause + 1.0
     rows = [json.loads(line) for line in (run / "metrics.jsonl").read_text().splitlines()]
+    logged = [r["time"] for r in rows if "train/loss" in r]  # wall clock at steps 1..8, the pause inside
+    assert info["train_wall_s"] < logged[-1] - logged[0] - pause + 2.0  # + step 1; the pause is not counted
     speeds = [r["train/samples_per_s"] for r in rows if "train/samples_per_s" in r]
     assert len(speeds) == 8 and speeds[3] > 0.3 * max(speeds)  # step 4's interval held the pause
