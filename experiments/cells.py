@@ -142,9 +142,8 @@ class Cell:
     results: Path | None = None  # export to <results>/<name> (modes only)
     demos: Demos | None = None  # record these first when some are missing; train on them
     commit: bool = False  # git-commit <results>/<name> once it is complete
-    snapshots: tuple[
-        str, ...
-    ] = ()  # other checkpoints evaluated in every mode (modes only), e.g. step_003400
+    # other checkpoints evaluated in every mode (modes only), e.g. step_003400
+    snapshots: tuple[str, ...] = ()
     refresh: tuple[str, ...] = ()  # with commit: markdown files whose generated blocks go into that commit
 
     @property
@@ -158,6 +157,11 @@ class Cell:
     @property
     def results_dir(self) -> Path | None:
         return None if self.results is None else self.results / self.name
+
+    @property
+    def snapshot_evals(self) -> list[tuple[str, EvalMode]]:
+        """Every (snapshot, mode) evaluation the cell asks for."""
+        return [(s, m) for s in self.snapshots for m in self.modes or []]
 
     @property
     def demos_summary(self) -> Path | None:
@@ -284,24 +288,20 @@ def plan(cell: Cell) -> Plan:
             return Plan(
                 "skip", note=f"{note}; snapshots {missing} not evaluated: that training's run is not here"
             )
-        _check_checkpoints(cell, [s for s, _ in snaps], [m for _, m in snaps])
+        _check_checkpoints(cell, snaps)
         return Plan("eval", snapshots=snaps, note=note)
     replace = res_dir is not None and res_dir.is_dir() and not same  # never mix two trainings' results
     if not complete:
         record = cell.demos is not None and cell.demos.missing() > 0
         action, restart = _start_or_resume(cell, run is not None)
-        snaps = [(s, m) for s in cell.snapshots for m in cell.modes]
-        return Plan(action, record=record, evaluate=list(cell.modes), snapshots=snaps, replace=replace,
-                    restart=restart)  # fmt: skip
+        return Plan(action, record=record, evaluate=list(cell.modes), snapshots=cell.snapshot_evals,
+                    replace=replace, restart=restart)  # fmt: skip
     usable = set(evaluated(cell.run_dir, cell)) | (set(in_results) if same else set())
     todo = [m for m in cell.modes if m.tag not in usable]
     snaps = _snapshots_todo(cell, res_dir if same else None)
     if not todo and not snaps:
         return Plan("export" if res_dir is not None else "skip", replace=replace)
-    if todo:
-        _check_checkpoints(cell, [cell.checkpoint], todo)
-    if snaps:
-        _check_checkpoints(cell, [s for s, _ in snaps], [m for _, m in snaps])
+    _check_checkpoints(cell, [(cell.checkpoint, m) for m in todo] + snaps)
     return Plan("eval", evaluate=todo, snapshots=snaps, replace=replace)
 
 
@@ -311,12 +311,14 @@ def _snapshots_todo(cell: Cell, results: Path | None) -> list[tuple[str, EvalMod
     todo = []
     for snap in cell.snapshots:
         usable = set(evaluated(cell.run_dir, cell, snap)) | set(evaluated(results, cell, snap))
-        todo += [(snap, m) for m in cell.modes or [] if m.tag not in usable]
+        todo += [(s, m) for s, m in cell.snapshot_evals if s == snap and m.tag not in usable]
     return todo
 
 
-def _check_checkpoints(cell: Cell, checkpoints: Sequence[str], modes: Sequence[EvalMode]) -> None:
-    for name in dict.fromkeys(checkpoints):
+def _check_checkpoints(cell: Cell, evals: Sequence[tuple[str, EvalMode]]) -> None:
+    """Refuse (checkpoint, mode) evaluations whose checkpoint the trained run does not have."""
+    for name in dict.fromkeys(c for c, _ in evals):
+        modes = [m for c, m in evals if c == name]
         if not (cell.run_dir / "checkpoints" / name).is_dir():
             keep = " (train.keep_every_steps keeps snapshots)" if name != cell.checkpoint else ""
             raise UserError(
@@ -366,8 +368,7 @@ def commands(cell: Cell, todo: str | Plan, python: str = sys.executable) -> list
     if isinstance(todo, Plan):
         p = todo
     else:
-        modes = list(cell.modes or [])
-        p = Plan(todo, evaluate=modes, snapshots=[(s, m) for s in cell.snapshots for m in modes])
+        p = Plan(todo, evaluate=list(cell.modes or []), snapshots=cell.snapshot_evals)
     if p.action not in ACTIONS:
         raise ValueError(f"grid: unknown action {p.action!r}; known: {', '.join(ACTIONS)}")
     run_dir = str(cell.run_dir)

@@ -36,7 +36,7 @@ import yaml
 
 from act_iace.analysis.curves import METRICS_FILE, metrics_rows
 from act_iace.analysis.runs import RunRecord, base_model, load_sources, parse_sources
-from act_iace.analysis.table import MISSING, MODEL_ORDER, TASK_ORDER
+from act_iace.analysis.table import MISSING, MODEL_ORDER, TASK_ORDER, ordered
 from act_iace.user_errors import UserError, run_main
 
 CAP = 3.0  # an interval longer than CAP x the median counts as CAP x the median (a pause, not training)
@@ -196,9 +196,7 @@ def by_task(costs: Sequence[RunCost], grid: set[tuple[str, str, int]] | None = N
     """A row per task (the table's order) and the total; with a grid's cells, what is left of it."""
     modes = sorted({m for c in costs for m in c.eval_min})
     tasks = {c.task or "?" for c in costs} | ({t for _, t, _ in grid} if grid else set())
-    tasks_in_order = sorted(
-        tasks, key=lambda t: (TASK_ORDER.index(t) if t in TASK_ORDER else len(TASK_ORDER), t)
-    )
+    tasks_in_order = ordered(list(tasks), TASK_ORDER)
     head = (
         ["task", "runs", "training (min a run)"] + [f"eval {m} (min a run)" for m in modes] + ["in all (h)"]
     )
