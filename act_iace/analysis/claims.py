@@ -253,8 +253,13 @@ def _qualifiers(cl: Claim, alpha: float) -> str:
         text = f" ({'' if cl.verdict == WAITS else 'so far; waits '}for {', '.join(cl.missing)})"
     if cl.verdict in (UNDECIDED, WAITS) and cl.comparisons and all(c.min_p >= alpha for c in cl.comparisons):
         n = max(len(c.units) for c in cl.comparisons)
-        text += f" (cannot decide: {n} training runs reach p >= {smallest_sign_flip_p(n):.2g})"
+        runs = "1 training run reaches" if n == 1 else f"{n} training runs reach"
+        text += f" (cannot decide: {runs} p >= {smallest_sign_flip_p(n):.2g})"
     return text + (", confounded by precision" if cl.confounded else "")
+
+
+def _runs(n: int) -> str:
+    return "1 run" if n == 1 else f"{n} runs"
 
 
 def _pct(x: float | None) -> str:
@@ -318,7 +323,7 @@ def _brief_cell(cl: Claim, alpha: float) -> str:
     text = f"**{cl.verdict}**" + _qualifiers(cl, alpha)
     if cl.expected == 1 and cl.comparisons:
         (c,) = cl.comparisons
-        return text + f": {_interval(c)} over {len(c.units)} runs (p = {c.p_value:.2g}, Holm {c.p_holm:.2g})"
+        return text + f": {_interval(c)} over {_runs(len(c.units))} (p = {c.p_value:.2g}, Holm {c.p_holm:.2g})"
     parts = [f"{100 * c.diff:+.0f} vs `{c.rival}` (Holm p = {c.p_holm:.2g})" for c in cl.comparisons]
     return text + (": " + ", ".join(parts) if parts else "")
 

@@ -267,3 +267,13 @@ def test_a_contradiction_before_every_cell_is_in_says_which_are_still_out(tmp_pa
     assert main([str(tmp_path), "--format", "brief"]) == 0
     (sync,) = [x for x in capsys.readouterr().out.splitlines() if x.startswith("| synchronous tasks")]
     assert "**contradicted** (so far; waits for iace_split/lift_board s0,1,2,3, " in sync
+
+
+def test_brief_format_says_one_run_in_the_singular(tmp_path, make_run, capsys):
+    _write(tmp_path, make_run, "act", "lift_board", 0, _k(2))
+    _write(tmp_path, make_run, "iace_single", "lift_board", 0, _k(9))
+    assert main([str(tmp_path), "--format", "brief"]) == 0
+    (row,) = [line for line in capsys.readouterr().out.splitlines()
+              if line.startswith("| lift_board: `iace_single` ahead of `act` |")]  # fmt: skip
+    assert row.endswith("| **undecided** (cannot decide: 1 training run reaches p >= 1): +70.0 [—, —] over "
+                        "1 run (p = 1, Holm 1) |")  # fmt: skip
