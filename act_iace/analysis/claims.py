@@ -323,7 +323,8 @@ def _brief_cell(cl: Claim, alpha: float) -> str:
     text = f"**{cl.verdict}**" + _qualifiers(cl, alpha)
     if cl.expected == 1 and cl.comparisons:
         (c,) = cl.comparisons
-        return text + f": {_interval(c)} over {_runs(len(c.units))} (p = {c.p_value:.2g}, Holm {c.p_holm:.2g})"
+        tested = f"(p = {c.p_value:.2g}, Holm {c.p_holm:.2g})"
+        return text + f": {_interval(c)} over {_runs(len(c.units))} {tested}"
     parts = [f"{100 * c.diff:+.0f} vs `{c.rival}` (Holm p = {c.p_holm:.2g})" for c in cl.comparisons]
     return text + (": " + ", ".join(parts) if parts else "")
 
