@@ -253,13 +253,13 @@ def _qualifiers(cl: Claim, alpha: float) -> str:
         text = f" ({'' if cl.verdict == WAITS else 'so far; waits '}for {', '.join(cl.missing)})"
     if cl.verdict in (UNDECIDED, WAITS) and cl.comparisons and all(c.min_p >= alpha for c in cl.comparisons):
         n = max(len(c.units) for c in cl.comparisons)
-        runs = "1 training run reaches" if n == 1 else f"{n} training runs reach"
-        text += f" (cannot decide: {runs} p >= {smallest_sign_flip_p(n):.2g})"
+        reach = "reaches" if n == 1 else "reach"
+        text += f" (cannot decide: {_runs(n, 'training run')} {reach} p >= {smallest_sign_flip_p(n):.2g})"
     return text + (", confounded by precision" if cl.confounded else "")
 
 
-def _runs(n: int) -> str:
-    return "1 run" if n == 1 else f"{n} runs"
+def _runs(n: int, noun: str = "run") -> str:
+    return f"{n} {noun}" + ("" if n == 1 else "s")
 
 
 def _pct(x: float | None) -> str:

@@ -132,3 +132,18 @@ def test_step_cost_times_the_profile_it_is_given():
         assert m, r.stdout
         out[batch] = float(m.group(1))
     assert 1.8 < out[2] / out[1] < 2.2  # FLOPs are linear in the batch
+
+
+def test_step_cost_counts_the_same_flops_on_the_meta_device():
+    """`--flops-only` counts the step without computing it; the count is the timed path's."""
+    counts = []
+    for extra in ([], ["--flops-only"]):
+        script = str(ROOT / "experiments" / "step_cost.py")
+        cmd = [sys.executable, script, "--profile", "smoke", *extra, "act"]
+        r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600)
+        assert r.returncode == 0, r.stderr[-2000:]
+        m = re.match(r"act train=smoke: ([\d.]+) GFLOP, ", r.stdout)
+        assert m, r.stdout
+        counts.append(float(m.group(1)))
+    assert counts[0] == counts[1] > 0
+    assert "PFLOP (meta device, not timed)" in r.stdout
