@@ -1,6 +1,6 @@
 """FLOPs and time of one training step of a profile, on a random batch (no data, no simulator).
 
-    OMP_NUM_THREADS=2 python experiments/step_cost.py [--profile cpu_b16] [--flops-only] act [train.batch_size=4]
+    OMP_NUM_THREADS=2 python experiments/step_cost.py [--profile cpu_b16] [--flops-only] act [key=value ...]
 
 The configuration is composed as `train.py model=<model> train=<profile> <overrides>` composes it
 (`act_iace.bench.capacity`); FLOPs are that module's count (forward + backward). The step is
