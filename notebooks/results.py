@@ -29,6 +29,9 @@ from IPython.display import Markdown, display
 from act_iace.analysis.claims import check, to_brief
 from act_iace.analysis.curves import curves_figure, load_curves
 from act_iace.analysis.curves import to_markdown as curves_markdown
+from act_iace.analysis.paper_table import build as paper_build
+from act_iace.analysis.paper_table import seed_dots_figure
+from act_iace.analysis.paper_table import to_markdown as paper_markdown
 from act_iace.analysis.plots import success_bars
 from act_iace.analysis.runs import find_runs
 from act_iace.analysis.seed_spread import compare as seed_compare
@@ -63,6 +66,21 @@ if by_mode:
     display(Markdown(to_summary(by_mode)))
 else:
     print(f"no run under {OUTPUTS} has eval/eval_results_<mode>.json for a mode of {MODES}")
+
+# %% [markdown]
+# ## The paper's layout, and a dot per training seed
+#
+# Asynchronous tasks then synchronous ones, each kind's mean beside its tasks, a table per mode (the
+# README's full table; `python -m act_iace.analysis.paper_table <dir> --mode chunk25,ensemble`); then each
+# model's mean as a bar and each training seed as a dot, so the spread the seed makes is seen at a glance.
+
+# %%
+paper = [paper_build(runs_of_mode[mode], mode) for mode, _ in by_mode]
+paper = [t for t in paper if t.rates]
+for t in paper:
+    display(Markdown(paper_markdown(t)))
+if paper:
+    fig = seed_dots_figure(paper)
 
 # %% [markdown]
 # ## The paper's claims, tested over training runs

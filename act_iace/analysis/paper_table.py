@@ -19,6 +19,7 @@ import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from act_iace.analysis.paired import index_results
 from act_iace.analysis.plots import save_figure
@@ -109,10 +110,16 @@ def to_markdown(t: PaperTable) -> str:
 
 
 def seed_dots(tables: Sequence[PaperTable], path: Path) -> None:
-    """One panel per task (rows: the tables' modes): each model's mean as a bar, each seed as a dot."""
+    """Write `seed_dots_figure(tables)` to `path` (PNG), with no window (the Agg backend)."""
     import matplotlib
 
     matplotlib.use("Agg")
+    save_figure(seed_dots_figure(tables), path)
+
+
+def seed_dots_figure(tables: Sequence[PaperTable]) -> Any:
+    """A matplotlib Figure, one panel per task (rows: the tables' modes): each model's mean as a bar, each
+    training seed as a dot (a notebook shows it with its own backend)."""
     import matplotlib.pyplot as plt
 
     tasks = [task for _, ts in tables[0].blocks for task in ts]
@@ -133,7 +140,7 @@ def seed_dots(tables: Sequence[PaperTable], path: Path) -> None:
             ax.tick_params(axis="y", labelsize=7)
         row[0].set_ylabel("success (%)", fontsize=8)
     fig.tight_layout()
-    save_figure(fig, path)
+    return fig
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -59,4 +59,7 @@ def test_results_notebook_runs(tmp_path, monkeypatch, make_run, make_policy_run)
         "| synchronous tasks (lift_board): `iace_single` ahead of each of the other four | **waits** (for"
         in text
     )
-    assert len(images) == 3  # the bar chart, the learning curves and the attention picture
+    # the paper's layout, chunked: lift_board's mean over seeds 1 and 2, lowest and highest seed in brackets
+    assert "| model | lift_board | **sync mean** |" in text
+    assert "| `act` | 50.0 (20-80) | **50.0** |" in text
+    assert len(images) == 4  # the seed dots, the bar chart, the learning curves and the attention picture
