@@ -118,28 +118,52 @@ def seed_dots(tables: Sequence[PaperTable], path: Path) -> None:
 
 
 def seed_dots_figure(tables: Sequence[PaperTable]) -> Any:
-    """A matplotlib Figure, one panel per task (rows: the tables' modes): each model's mean as a bar, each
-    training seed as a dot (a notebook shows it with its own backend)."""
+    """A matplotlib Figure: a panel per task, a row of panels per kind (asynchronous, synchronous, the
+    anchor); in a panel each model's mean as a bar and each training seed as a dot, the tables' modes side
+    by side (the first filled, the next hatched). A notebook shows it with its own backend."""
     import matplotlib.pyplot as plt
+    from matplotlib.legend_handler import HandlerTuple
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
 
-    tasks = [task for _, ts in tables[0].blocks for task in ts]
-    fig, axes = plt.subplots(len(tables), len(tasks), figsize=(1.9 * len(tasks), 2.4 * len(tables)),
-                             squeeze=False, sharey=True)  # fmt: skip
-    for row, t in zip(axes, tables):
-        for ax, task in zip(row, tasks):
-            for i, m in enumerate(t.models):
-                per_seed = t.rates.get((m, task), {})
-                if not per_seed:
-                    continue
-                vals = [100 * v for v in per_seed.values()]
-                ax.bar(i, _mean(vals), color=f"C{i}", alpha=0.35, width=0.7)
-                ax.scatter([i] * len(vals), vals, color=f"C{i}", s=12, zorder=3)
-            ax.set_title(f"{task}\n{mode_title(t.mode)}", fontsize=8)
-            ax.set_xticks(range(len(t.models)), t.models, rotation=70, ha="right", fontsize=6)
+    blocks = [(kind, ts) for kind, ts in tables[0].blocks if ts]
+    models = ordered(list({m for t in tables for m in t.models}), MODEL_ORDER)
+    ncols = max(len(ts) for _, ts in blocks)
+    height = 2.5 * len(blocks) + 0.6  # 0.6 in for the legend on top
+    fig, axes = plt.subplots(len(blocks), ncols, figsize=(2.6 * ncols, height), squeeze=False, sharey=True)
+    width = 0.8 / len(tables)
+    markers, hatches = "o^sD", ["", "////", "..", "xx"]
+    for row, (kind, tasks) in zip(axes, blocks):
+        for c, ax in enumerate(row):
+            if c >= len(tasks):
+                ax.axis("off")
+                continue
+            task = tasks[c]
+            for j, t in enumerate(tables):
+                for i, m in enumerate(models):
+                    vals = [100 * v for v in t.rates.get((m, task), {}).values()]
+                    if not vals:
+                        continue
+                    x = i + (j - (len(tables) - 1) / 2) * width
+                    ax.bar(x, _mean(vals), width=0.9 * width, color=f"C{i}", alpha=0.3,
+                           hatch=hatches[j % len(hatches)], edgecolor=f"C{i}", linewidth=0.5)  # fmt: skip
+                    ax.scatter([x] * len(vals), vals, color=f"C{i}", marker=markers[j % len(markers)],
+                               s=10, zorder=3)  # fmt: skip
+            ax.set_title(f"{task} ({kind})", fontsize=8)
+            ax.set_xticks(range(len(models)), models, rotation=60, ha="right", fontsize=6)
             ax.set_ylim(0, 102)
             ax.tick_params(axis="y", labelsize=7)
         row[0].set_ylabel("success (%)", fontsize=8)
-    fig.tight_layout()
+    handles = [
+        (Patch(facecolor="0.7", edgecolor="0.3", hatch=hatches[j % len(hatches)], linewidth=0.5),
+         Line2D([], [], color="0.3", marker=markers[j % len(markers)], linestyle="", markersize=4))
+        for j in range(len(tables))
+    ]  # fmt: skip
+    fig.legend(handles, [mode_title(t.mode) for t in tables], loc="upper center", ncol=len(tables) + 1,
+               fontsize=7, frameon=False, handler_map={tuple: HandlerTuple(ndivide=None)},
+               title="bar: mean over training seeds, dot: one seed", title_fontsize=7,
+               alignment="center")  # fmt: skip
+    fig.tight_layout(rect=(0, 0, 1, 1 - 0.6 / height))
     return fig
 
 

@@ -39,6 +39,29 @@ def test_the_figure_is_written(tmp_path, make_run, capsys):
     assert not list(png.parent.glob("*.tmp*"))
 
 
+def test_the_figure_has_a_row_of_panels_per_kind_and_a_dot_per_seed_and_mode(tmp_path, make_run):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from act_iace.analysis.paper_table import seed_dots_figure
+
+    for seed, k in enumerate((2, 6, 9)):
+        _run(tmp_path, make_run, "act", "handover_can", seed, k)
+    _run(tmp_path, make_run, "act", "hit_hammer", 0, 8)
+    _run(tmp_path, make_run, "iace_split", "lift_board", 0, 5)
+    t = build(find_runs(tmp_path), None)
+    fig = seed_dots_figure([t, t])  # two "modes": each panel's bars and dots twice, side by side
+    shown = [ax for ax in fig.axes if ax.axison]
+    titles = ["hit_hammer (async)", "handover_can (async)", "lift_board (sync)"]
+    assert [ax.get_title() for ax in shown] == titles
+    assert len(fig.axes) == 4  # 2 rows (async, sync) x 2 columns, the sync row's second panel hidden
+    handover = shown[1]
+    dots = [len(c.get_offsets()) for c in handover.collections]
+    assert dots == [3, 3]  # act's three training seeds, once per mode
+    assert [round(b.get_height(), 1) for b in handover.patches] == [56.7, 56.7]  # mean of 20, 60, 90
+    assert [tick.get_text() for tick in handover.get_xticklabels()] == ["act", "iace_split"]
+
+
 def test_no_results_is_one_line_and_exit_2(tmp_path, capsys):
     from act_iace.user_errors import run_main
 
