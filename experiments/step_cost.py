@@ -55,9 +55,11 @@ def main(model: str, overrides: list[str], profile: str = "cpu", flops_only: boo
         step()
     times = sorted(step() for _ in range(10))
     median = times[5]
+    steps = cfg.train.max_steps  # None: the profile stops on epochs, whose steps depend on the dataset
+    total = "" if steps is None else f", {steps} steps {steps * median / 60:.1f} min"
     print(
         f"{model} {what}: {flops / 1e9:.1f} GFLOP, median {median:.3f} s/step "
-        f"(min {times[0]:.3f}), {flops / 1e9 / median:.0f} GFLOP/s, 3400 steps {3400 * median / 60:.1f} min"
+        f"(min {times[0]:.3f}), {flops / 1e9 / median:.0f} GFLOP/s{total}"
     )
 
 

@@ -118,18 +118,21 @@ def test_launchers_compose(tmp_path):
 
 def test_step_cost_times_the_profile_it_is_given():
     """experiments/step_cost.py composes `train=<profile>` plus overrides and prints one line: FLOPs of a step
-    (the count `bench capacity` makes) and its median time; the batch override must show in the FLOPs."""
+    (the count `bench capacity` makes), its median time and the profile's length (smoke: 6 steps); the batch
+    override must show in the FLOPs, and `train.max_steps` in the length."""
     out = {}
-    for batch in (1, 2):
+    for batch, steps in ((1, []), (2, ["train.max_steps=9"])):
         cmd = [sys.executable, str(ROOT / "experiments" / "step_cost.py"), "--profile", "smoke", "act",
-               f"train.batch_size={batch}"]  # fmt: skip
+               f"train.batch_size={batch}", *steps]  # fmt: skip
         r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600)
         assert r.returncode == 0, r.stderr[-2000:]
         m = re.fullmatch(
-            rf"act train=smoke train.batch_size={batch}: ([\d.]+) GFLOP, median ([\d.]+) s/step .*min\n",
+            rf"act train=smoke train.batch_size={batch}{''.join(' ' + s for s in steps)}: ([\d.]+) GFLOP, "
+            rf"median ([\d.]+) s/step .*GFLOP/s, (\d+) steps ([\d.]+) min\n",
             r.stdout,
         )
         assert m, r.stdout
+        assert int(m.group(3)) == (9 if steps else 6)
         out[batch] = float(m.group(1))
     assert 1.8 < out[2] / out[1] < 2.2  # FLOPs are linear in the batch
 
