@@ -14,6 +14,8 @@ is the task's `image_size` (the training cache resizes to it).
   the last attempt with `success=False`. Seeds stay below 100000 (the evaluation seeds).
 * Resumable: an existing `episode_<i>.hdf5` that opens and has the expected keys and length is kept; a
   stale `.tmp` is removed; only the missing episodes are recorded.
+* One recorder per directory: an exclusive `flock` on `<out_dir>/.lock` (`act_iace.dir_lock`), taken before
+  anything is touched; a second recorder there is refused with one line (exit 2 from `record.py`).
 * Workers: `workers` processes (multiprocessing "spawn"), each building its own env and renderer; the
   parent shows a tqdm bar and returns (and writes `record_summary.json`) with the success rate.
 """
@@ -33,6 +35,7 @@ import numpy as np
 
 from act_iace.data.aloha import EVAL_SEED_START
 from act_iace.data.episode import write_episode
+from act_iace.dir_lock import DirLock
 from aloha_spec import CAMERAS, CONTROL_HZ, NATIVE_IMAGE_SIZE, STATE_DIM
 
 
@@ -157,16 +160,29 @@ def _worker(cfg: RecordConfig, indices: list[int], queue) -> None:
     queue.put(("exit", None))
 
 
+class DemoDirLock(DirLock):
+    """The recorder's own lock on its output directory (`<out_dir>/.lock`): a second `record.py` on the same
+    directory is refused before it touches anything, since it would delete the first one's unfinished
+    `.tmp` episodes as stale and write the same episode indices."""
+
+    what = "demo directory"
+    advice = "one recorder at a time (wait for it to end, or stop it; the rerun records what is missing)"
+
+
 def record_episodes(cfg: RecordConfig, progress: bool = True) -> dict:
     """Record the missing episodes of `cfg.out_dir`; returns (and saves) a summary dict."""
+    out = Path(cfg.out_dir)
+    with DemoDirLock(out):  # creates out/
+        return _record_missing(cfg, out, progress)
+
+
+def _record_missing(cfg: RecordConfig, out: Path, progress: bool) -> dict:
     from tqdm import tqdm
 
     from sim_envs.tasks import get_task_class
 
     length = cfg.episode_len or get_task_class(cfg.task).episode_len
     cameras = list(cfg.cameras or CAMERAS)
-    out = Path(cfg.out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     for stale in out.glob("episode_*.hdf5.tmp"):
         stale.unlink()
     todo = [i for i in range(cfg.num_episodes) if not is_valid_episode(episode_path(out, i), length, cameras)]

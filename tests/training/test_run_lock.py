@@ -53,6 +53,9 @@ def test_train_resume_refused_while_the_run_is_owned(tmp_path):
     from hydra import compose, initialize_config_dir
     from omegaconf import OmegaConf
 
+    from act_iace.config import register_configs
+
+    register_configs()  # the schemas conf/config.yaml extends (train.py registers them itself)
     run = tmp_path / "run"
     run.mkdir()
     with initialize_config_dir(str(REPO / "conf"), version_base="1.3"):
