@@ -32,10 +32,8 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-import yaml
-
 from act_iace.analysis.curves import METRICS_FILE, metrics_rows
-from act_iace.analysis.runs import RunRecord, base_model, load_sources, parse_sources
+from act_iace.analysis.runs import RunRecord, base_model, grid_cells, load_sources, parse_sources
 from act_iace.analysis.table import MISSING, MODEL_ORDER, TASK_ORDER, ordered
 from act_iace.user_errors import UserError, run_main
 
@@ -174,22 +172,6 @@ def to_markdown(costs: Sequence[RunCost]) -> str:
         + " (recording demos not included; `~`: estimated from metrics.jsonl)."
     )
     return "\n".join(lines) + "\n"
-
-
-def grid_cells(path: Path) -> set[tuple[str, str, int]]:
-    """(model, task, seed) of every cell of a grid config's sweep (`hydra.sweeper.params`)."""
-    try:
-        doc = yaml.safe_load(path.read_text())
-        params = doc["hydra"]["sweeper"]["params"]
-        lists = [str(params[k]).split(",") for k in ("model", "task", "seed")]
-    except (OSError, yaml.YAMLError, KeyError, TypeError) as err:
-        raise UserError(
-            f"{path}: not a grid config with hydra.sweeper.params model, task and seed ({err})"
-        ) from None
-    try:
-        return {(m.strip(), t.strip(), int(s)) for m in lists[0] for t in lists[1] for s in lists[2]}
-    except ValueError as err:
-        raise UserError(f"{path}: hydra.sweeper.params.seed: {err}") from None
 
 
 def by_task(costs: Sequence[RunCost], grid: set[tuple[str, str, int]] | None = None) -> str:

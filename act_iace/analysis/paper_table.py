@@ -3,13 +3,18 @@ each kind's mean beside its tasks, one execution mode per table; and a figure wi
 seed, so that the spread the seed makes is seen at a glance.
 
     python -m act_iace.analysis.paper_table results/table [--mode chunk25] [--train-seeds 0]
-        [--figure docs/images/table_seeds.png]
+        [--grid experiments/conf/grid_table.yaml] [--figure docs/images/table_seeds.png]
 
 A cell is a task's final-stage success (%), the mean over the model's training seeds, with the lowest and
 highest seed in brackets when there are several: `58.7 (38-82)`. A kind's mean is the mean of the model's
 task means over the kind's tasks, given only when the model has every task of the kind that any model
 has (else `—`). The caption says which seeds and how many evaluation episodes each run played. Tasks
 that are neither synchronous nor asynchronous (the transfer_cube anchor) get their own block at the end.
+
+With `--grid <config>` (a grid's sweep, as `experiments/grid.py` runs it) the table has the grid's every
+task and model, those with no result yet as `—` (a task's kind is its sim task's), a kind's mean is over
+the tasks that have results (the header says how many of the kind's tasks that is), and the caption
+counts the grid's cells that are in.
 """
 
 from __future__ import annotations
@@ -23,7 +28,13 @@ from typing import Any
 
 from act_iace.analysis.paired import index_results
 from act_iace.analysis.plots import save_figure
-from act_iace.analysis.runs import RunRecord, load_sources, parse_sources, parse_train_seeds
+from act_iace.analysis.runs import (
+    RunRecord,
+    grid_cells,
+    load_sources,
+    parse_sources,
+    parse_train_seeds,
+)
 from act_iace.analysis.table import MISSING, MODEL_ORDER, TASK_ORDER, mode_title, ordered
 from act_iace.user_errors import UserError, run_main
 
@@ -39,14 +50,39 @@ class PaperTable:
     episodes: list[int]  # distinct episode counts per run
     seeds: list[int]
     eval_seeds: tuple[int, int] | None = None  # the lowest and highest evaluation seed of any run
+    grid_done: tuple[int, int] | None = None  # with a grid: (its cells with a result, its cells)
 
 
-def build(records: Sequence[RunRecord], mode: str | None) -> PaperTable:
+def sim_task_kinds(tasks: Sequence[str]) -> dict[str, str]:
+    """Each task's kind, as its sim task declares it (imports sim_envs, hence MuJoCo: only when needed)."""
+    from sim_envs import TASKS
+
+    unknown = sorted(set(tasks) - set(TASKS))
+    if unknown:
+        raise UserError(f"grid: task {unknown[0]!r} is not a sim task (known: {', '.join(sorted(TASKS))})")
+    return {t: TASKS[t].kind for t in tasks}
+
+
+def build(
+    records: Sequence[RunRecord],
+    mode: str | None,
+    grid: set[tuple[str, str, int]] | None = None,
+) -> PaperTable:
+    """The table of `records` in `mode`; with a `grid`'s cells also its tasks and models that have no
+    result yet."""
     problems: list[str] = []
     results, _ = index_results(records, problems)
     for p in problems:
         print(f"warning: {p}", file=sys.stderr)
     kind_of = {t: r.kind for (_, t), by_seed in results.items() for r in by_seed.values()}
+    model_names = [m for m, _ in results]
+    grid_done = None
+    if grid is not None:
+        missing = sorted({t for _, t, _ in grid} - set(kind_of))
+        if missing:
+            kind_of.update(sim_task_kinds(missing))
+        model_names += [m for m, _, _ in grid]
+        grid_done = (sum(1 for m, t, s in grid if s in results.get((m, t), {})), len(grid))
     rates = {key: {s: r.successes / r.episodes for s, r in by_seed.items() if r.episodes > 0}
              for key, by_seed in results.items()}  # fmt: skip
     tasks = ordered(list(kind_of), TASK_ORDER)
@@ -54,14 +90,15 @@ def build(records: Sequence[RunRecord], mode: str | None) -> PaperTable:
     blocks = [(k, ts) for k, ts in blocks if ts]
     episodes = sorted({r.episodes for by_seed in results.values() for r in by_seed.values()})
     seeds = sorted({s for by_seed in results.values() for s in by_seed})
-    models = ordered([m for m, _ in results], MODEL_ORDER)
+    models = ordered(model_names, MODEL_ORDER)
     evs = [
         int(x)
         for by_seed in results.values()
         for r in by_seed.values()
         for x in r.raw.get("eval_seeds") or []
     ]
-    return PaperTable(mode, models, blocks, rates, episodes, seeds, (min(evs), max(evs)) if evs else None)
+    eval_range = (min(evs), max(evs)) if evs else None
+    return PaperTable(mode, models, blocks, rates, episodes, seeds, eval_range, grid_done)
 
 
 def _mean(values: Sequence[float]) -> float:
@@ -83,27 +120,34 @@ def _eval_seeds(t: PaperTable) -> str:
 def to_markdown(t: PaperTable) -> str:
     mean_title = dict(KIND_BLOCKS)
     header, align = ["model"], ["---"]
+    have = {task for (_, task), per_seed in t.rates.items() if per_seed}  # tasks some model has
     for kind, tasks in t.blocks:
-        header += tasks + ([f"**{mean_title[kind]}**"] if mean_title[kind] else [])
-        align += ["---:"] * (len(tasks) + (1 if mean_title[kind] else 0))
+        n = sum(task in have for task in tasks)
+        part = f" ({n} of {len(tasks)})" if n < len(tasks) else ""
+        title = mean_title[kind] and f"**{mean_title[kind]}**{part}"
+        header += tasks + ([title] if title else [])
+        align += ["---:"] * (len(tasks) + (1 if title else 0))
     lines = ["| " + " | ".join(header) + " |", "|" + "|".join(align) + "|"]
     for m in t.models:
         row = [f"`{m}`"]
         for kind, tasks in t.blocks:
             row += [_cell(t.rates.get((m, task))) for task in tasks]
             if mean_title[kind]:
-                means = [_mean(list(t.rates[(m, task)].values())) for task in tasks if t.rates.get((m, task))]
-                row.append(f"**{100 * _mean(means):.1f}**" if len(means) == len(tasks) else MISSING)
+                present = [task for task in tasks if task in have]
+                means = [_mean(list(t.rates[(m, k)].values())) for k in present if t.rates.get((m, k))]
+                whole = means and len(means) == len(present)
+                row.append(f"**{100 * _mean(means):.1f}**" if whole else MISSING)
         lines.append("| " + " | ".join(row) + " |")
     eps = (
         "-".join(str(e) for e in (t.episodes[0], t.episodes[-1]))
         if len(t.episodes) > 1
         else str(t.episodes[0])
     )
+    cells = "" if t.grid_done is None else f" {t.grid_done[0]} of the grid's {t.grid_done[1]} cells are in."
     caption = (
         f"{mode_title(t.mode)}: final-stage success (%), mean over training seeds "
         f"{', '.join(map(str, t.seeds))} (lowest-highest seed in brackets) of {eps} evaluation episodes "
-        f"per run{_eval_seeds(t)}; a kind's mean over its tasks. {MISSING} = not there yet. Wilson "
+        f"per run{_eval_seeds(t)}; a kind's mean over its tasks. {MISSING} = not there yet.{cells} Wilson "
         "intervals: `python -m act_iace.analysis.table <results> --summary <modes>`."
     )
     return "\n".join(lines) + "\n\n" + caption + "\n"
@@ -139,6 +183,9 @@ def seed_dots_figure(tables: Sequence[PaperTable]) -> Any:
                 ax.axis("off")
                 continue
             task = tasks[c]
+            if not any(t.rates.get((m, task)) for t in tables for m in models):
+                ax.text(0.5, 0.5, "not there yet", ha="center", va="center", fontsize=7, color="0.5",
+                        transform=ax.transAxes)  # fmt: skip
             for j, t in enumerate(tables):
                 for i, m in enumerate(models):
                     vals = [100 * v for v in t.rates.get((m, task), {}).values()]
@@ -174,14 +221,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--mode", default=None, help="comma-separated modes, a table each (chunk25,ensemble)")
     ap.add_argument("--train-seeds", default=None, help="only these training seeds, e.g. 0 or 0,1")
     ap.add_argument("--figure", type=Path, default=None, help="also write the seed-dot figure (PNG) here")
+    grid_help = "a grid config: its every task and model, and how many of its cells are in"
+    ap.add_argument("--grid", type=Path, default=None, help=grid_help)
     args = ap.parse_args(argv)
     train_seeds = parse_train_seeds(args.train_seeds)
+    grid = grid_cells(args.grid) if args.grid is not None else None
+    if grid is not None and train_seeds is not None:
+        grid = {cell for cell in grid if cell[2] in train_seeds}
     modes: list[str | None] = [None] if args.mode is None else [m.strip() for m in args.mode.split(",")]
     if args.mode is not None and not all(modes):
         raise UserError(f"--mode {args.mode!r}: an empty mode")
     tables = []
     for mode in modes:
-        t = build(load_sources(parse_sources(args.results, mode), mode, train_seeds), mode)
+        t = build(load_sources(parse_sources(args.results, mode), mode, train_seeds), mode, grid)
         if not t.rates:
             raise UserError(f"results: no evaluated run in {', '.join(args.results)} for mode {mode}")
         tables.append(t)

@@ -18,6 +18,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import yaml
+
 from act_iace.user_errors import UserError
 
 RESULT_KEYS = ("model", "task", "seed", "episodes", "stages", "stage_successes", "successes")
@@ -227,3 +229,19 @@ def load_sources(
                 rec.result = dataclasses.replace(rec.result, model=variant_name(rec.result.model, label))
             records.append(rec)
     return records
+
+
+def grid_cells(path: Path) -> set[tuple[str, str, int]]:
+    """(model, task, seed) of every cell of a grid config's sweep (`hydra.sweeper.params`)."""
+    try:
+        doc = yaml.safe_load(path.read_text())
+        params = doc["hydra"]["sweeper"]["params"]
+        lists = [str(params[k]).split(",") for k in ("model", "task", "seed")]
+    except (OSError, yaml.YAMLError, KeyError, TypeError) as err:
+        raise UserError(
+            f"{path}: not a grid config with hydra.sweeper.params model, task and seed ({err})"
+        ) from None
+    try:
+        return {(m.strip(), t.strip(), int(s)) for m in lists[0] for t in lists[1] for s in lists[2]}
+    except ValueError as err:
+        raise UserError(f"{path}: hydra.sweeper.params.seed: {err}") from None

@@ -73,3 +73,42 @@ def test_no_results_is_one_line_and_exit_2(tmp_path, capsys):
         exit_.value.code == 2
         and err == f"paper_table: error: results: no evaluated run in {tmp_path} for mode None\n"
     )
+
+
+GRID = """hydra:
+  sweeper:
+    params:
+      seed: 0,1
+      task: handover_can,lift_board,fold_towel,open_lid
+      model: act,iace_split,noiace_split
+"""
+
+
+def test_a_grid_shows_its_every_task_and_model_and_counts_its_cells(tmp_path, make_run, capsys):
+    _run(tmp_path / "r", make_run, "act", "handover_can", 0, 2)
+    _run(tmp_path / "r", make_run, "act", "handover_can", 1, 6)
+    _run(tmp_path / "r", make_run, "iace_split", "handover_can", 0, 9)
+    _run(tmp_path / "r", make_run, "act", "lift_board", 0, 5)
+    _run(tmp_path / "r", make_run, "act", "hit_hammer", 0, 8)  # not a grid cell: shown, not counted
+    (tmp_path / "grid.yaml").write_text(GRID)
+    assert main([str(tmp_path / "r"), "--grid", str(tmp_path / "grid.yaml")]) == 0
+    out = capsys.readouterr().out.splitlines()
+    # fold_towel (async) and open_lid (sync) have no result: columns of "—", their kinds from sim_envs;
+    # a kind's mean is over the tasks some model has, and its header says how many of the kind's tasks
+    assert out[0] == ("| model | fold_towel | hit_hammer | handover_can | **async mean** (2 of 3) | open_lid"
+                      " | lift_board | **sync mean** (1 of 2) |")  # fmt: skip
+    assert out[2] == "| `act` | — | 80.0 | 40.0 (20-60) | **60.0** | — | 50.0 | **50.0** |"
+    assert out[3] == "| `iace_split` | — | — | 90.0 | — | — | — | — |"
+    assert out[4] == "| `noiace_split` | — | — | — | — | — | — | — |"  # a grid model with no cell yet
+    assert "4 of the grid's 24 cells are in." in out[6]
+    assert main([str(tmp_path / "r"), "--grid", str(tmp_path / "grid.yaml"), "--train-seeds", "0"]) == 0
+    assert "3 of the grid's 12 cells are in." in capsys.readouterr().out
+
+
+def test_a_grid_task_that_is_no_sim_task_is_one_line(tmp_path, make_run):
+    from act_iace.user_errors import UserError
+
+    _run(tmp_path / "r", make_run, "act", "handover_can", 0, 2)
+    (tmp_path / "grid.yaml").write_text(GRID.replace("fold_towel", "fold_socks"))
+    with pytest.raises(UserError, match=r"grid: task 'fold_socks' is not a sim task \(known: "):
+        main([str(tmp_path / "r"), "--grid", str(tmp_path / "grid.yaml")])
