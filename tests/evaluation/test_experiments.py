@@ -116,37 +116,41 @@ def test_launchers_compose(tmp_path):
         assert r.returncode == 0 and key in r.stdout, r.stderr[-2000:]
 
 
-def test_step_cost_times_the_profile_it_is_given():
+def _step_cost_module():
+    """experiments/step_cost.py as a module, to run its `main` in this process (no second torch import)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("step_cost", ROOT / "experiments" / "step_cost.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_step_cost_times_the_profile_it_is_given_and_counts_the_same_flops_on_the_meta_device(capsys):
     """experiments/step_cost.py composes `train=<profile>` plus overrides and prints one line: FLOPs of a step
     (the count `bench capacity` makes), its median time and the profile's length (smoke: 6 steps); the batch
-    override must show in the FLOPs, and `train.max_steps` in the length."""
+    override must show in the FLOPs, and `train.max_steps` in the length. `--flops-only` (run as the command,
+    in its own process) counts the step without computing it; the count is the timed path's."""
+    step_cost = _step_cost_module()
     out = {}
     for batch, steps in ((1, []), (2, ["train.max_steps=9"])):
-        cmd = [sys.executable, str(ROOT / "experiments" / "step_cost.py"), "--profile", "smoke", "act",
-               f"train.batch_size={batch}", *steps]  # fmt: skip
-        r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600)
-        assert r.returncode == 0, r.stderr[-2000:]
+        step_cost.main("act", [f"train.batch_size={batch}", *steps], profile="smoke")
+        printed = capsys.readouterr().out
         m = re.fullmatch(
             rf"act train=smoke train.batch_size={batch}{''.join(' ' + s for s in steps)}: ([\d.]+) GFLOP, "
             rf"median ([\d.]+) s/step .*GFLOP/s, (\d+) steps ([\d.]+) min\n",
-            r.stdout,
+            printed,
         )
-        assert m, r.stdout
+        assert m, printed
         assert int(m.group(3)) == (9 if steps else 6)
         out[batch] = float(m.group(1))
     assert 1.8 < out[2] / out[1] < 2.2  # FLOPs are linear in the batch
 
-
-def test_step_cost_counts_the_same_flops_on_the_meta_device():
-    """`--flops-only` counts the step without computing it; the count is the timed path's."""
-    counts = []
-    for extra in ([], ["--flops-only"]):
-        script = str(ROOT / "experiments" / "step_cost.py")
-        cmd = [sys.executable, script, "--profile", "smoke", *extra, "act"]
-        r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600)
-        assert r.returncode == 0, r.stderr[-2000:]
-        m = re.match(r"act train=smoke: ([\d.]+) GFLOP, ", r.stdout)
-        assert m, r.stdout
-        counts.append(float(m.group(1)))
-    assert counts[0] == counts[1] > 0
+    script = str(ROOT / "experiments" / "step_cost.py")
+    cmd = [sys.executable, script, "--profile", "smoke", "--flops-only", "act", "train.batch_size=1"]
+    r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    m = re.match(r"act train=smoke train.batch_size=1: ([\d.]+) GFLOP, ", r.stdout)
+    assert m, r.stdout
+    assert float(m.group(1)) == out[1] > 0
     assert "PFLOP (meta device, not timed)" in r.stdout
