@@ -1,5 +1,7 @@
 import json
 import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -61,3 +63,30 @@ def write_run(
 def make_run():
     """``make_run(root, model, task, seed, stage_successes, **kw)`` -> run dir (see ``write_run``)."""
     return write_run
+
+
+@pytest.fixture
+def lock_holder():
+    """``lock_holder(lock, directory)`` -> a live process that has acquired ``lock`` (a class's dotted path,
+    e.g. ``act_iace.recording.DemoDirLock``) on ``directory`` and holds it; ``.kill()`` it (SIGKILL, as a
+    crash ends it) to leave its lock file behind. Still-running holders are killed when the test ends."""
+    procs: list[subprocess.Popen] = []
+
+    def hold(lock: str, directory: Path) -> subprocess.Popen:
+        module, name = lock.rsplit(".", 1)
+        code = (f"import sys, time; from {module} import {name}; {name}(sys.argv[1]).acquire(); "
+                "print('locked', flush=True); time.sleep(120)")  # fmt: skip
+        env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+        proc = subprocess.Popen(
+            [sys.executable, "-c", code, str(directory)], env=env, stdout=subprocess.PIPE, text=True
+        )
+        procs.append(proc)
+        assert proc.stdout.readline().strip() == "locked"
+        return proc
+
+    yield hold
+    for proc in procs:
+        if proc.poll() is None:
+            proc.kill()
+        proc.wait(timeout=30)
+        proc.stdout.close()

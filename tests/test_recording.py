@@ -62,33 +62,20 @@ def test_record_py_entry_point(tmp_path):
     assert not (repo / "record.log").exists()
 
 
-HOLD = "import sys, time; from act_iace.recording import DemoDirLock; DemoDirLock(sys.argv[1]).acquire(); " \
-    "print('locked', flush=True); time.sleep(120)"  # fmt: skip
-
-
-def test_a_second_recorder_on_one_directory_is_refused_before_it_touches_it(tmp_path):
+def test_a_second_recorder_on_one_directory_is_refused_before_it_touches_it(tmp_path, lock_holder):
     """record.py's own lock (<out_dir>/.lock): while a live recorder owns the directory, a second one exits 2
     with one line and leaves the first one's unfinished `.tmp` alone; once the owner is gone (killed), its
     lock file blocks nothing and the rerun records what is missing."""
-    import os
-    import signal
-
     repo = Path(__file__).resolve().parents[1]
     out = tmp_path / "rec"
     out.mkdir()
     (out / "episode_0.hdf5.tmp").write_bytes(b"being written")
-    env = {**os.environ, "PYTHONPATH": str(repo)}
-    holder = subprocess.Popen(
-        [sys.executable, "-c", HOLD, str(out)], env=env, stdout=subprocess.PIPE, text=True
-    )
-    try:
-        assert holder.stdout.readline().strip() == "locked"
-        args = ["task=insertion", "num_episodes=1", f"out_dir={out}", "render_size=[12,16]", "workers=1",
-                "episode_len=5", "max_retries=0", "cameras=[cam_high]"]  # fmt: skip
-        proc = subprocess.run([sys.executable, "record.py", *args], cwd=repo, capture_output=True, text=True)
-    finally:
-        os.kill(holder.pid, signal.SIGKILL)
-        holder.wait(timeout=30)
+    holder = lock_holder("act_iace.recording.DemoDirLock", out)
+    args = ["task=insertion", "num_episodes=1", f"out_dir={out}", "render_size=[12,16]", "workers=1",
+            "episode_len=5", "max_retries=0", "cameras=[cam_high]"]  # fmt: skip
+    proc = subprocess.run([sys.executable, "record.py", *args], cwd=repo, capture_output=True, text=True)
+    holder.kill()
+    holder.wait(timeout=30)
     assert proc.returncode == 2, proc.stderr
     (line,) = proc.stderr.strip().splitlines()
     assert line.startswith(f"record.py: error: {out}: demo directory in use by pid {holder.pid} on "), line

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -13,17 +12,7 @@ import pytest
 from act_iace.training.run_lock import LOCK_FILE, RunLock, RunLockedError
 
 REPO = Path(__file__).resolve().parents[2]
-HOLD = "import sys, time; from act_iace.training.run_lock import RunLock; RunLock(sys.argv[1]).acquire(); " \
-    "print('locked', flush=True); time.sleep(120)"  # fmt: skip
-
-
-def _holder(run_dir: Path) -> subprocess.Popen:
-    env = {**os.environ, "PYTHONPATH": str(REPO)}
-    proc = subprocess.Popen(
-        [sys.executable, "-c", HOLD, str(run_dir)], env=env, stdout=subprocess.PIPE, text=True
-    )
-    assert proc.stdout.readline().strip() == "locked"
-    return proc
+HOLDER = "act_iace.training.run_lock.RunLock"
 
 
 def test_second_owner_refused_until_the_first_releases(tmp_path):
@@ -36,20 +25,18 @@ def test_second_owner_refused_until_the_first_releases(tmp_path):
         pass
 
 
-def test_a_killed_owner_leaves_a_stale_file_that_does_not_block(tmp_path):
-    proc = _holder(tmp_path)
-    try:
-        with pytest.raises(RunLockedError, match=f"pid {proc.pid} on"):
-            RunLock(tmp_path).acquire()
-    finally:
-        os.kill(proc.pid, signal.SIGKILL)
-        proc.wait(timeout=30)
+def test_a_killed_owner_leaves_a_stale_file_that_does_not_block(tmp_path, lock_holder):
+    proc = lock_holder(HOLDER, tmp_path)
+    with pytest.raises(RunLockedError, match=f"pid {proc.pid} on"):
+        RunLock(tmp_path).acquire()
+    proc.kill()
+    proc.wait(timeout=30)
     assert f"pid {proc.pid}" in (tmp_path / LOCK_FILE).read_text()  # the file is still there ...
     with RunLock(tmp_path):  # ... and blocks nothing
         pass
 
 
-def test_train_resume_refused_while_the_run_is_owned(tmp_path):
+def test_train_resume_refused_while_the_run_is_owned(tmp_path, lock_holder):
     from hydra import compose, initialize_config_dir
     from omegaconf import OmegaConf
 
@@ -62,17 +49,13 @@ def test_train_resume_refused_while_the_run_is_owned(tmp_path):
         cfg = compose("config", ["train=smoke", f"task.dataset_dir={tmp_path / 'data'}"])
     saved = OmegaConf.to_yaml(cfg, resolve=True)
     (run / "config.yaml").write_text(saved)  # as a run saves it
-    proc = _holder(run)
-    try:
-        env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
-        env["PYTHONPATH"] = str(REPO)
-        res = subprocess.run(
-            [sys.executable, "train.py", f"resume={run}"], cwd=REPO, env=env, capture_output=True, text=True,
-            timeout=400,
-        )  # fmt: skip
-    finally:
-        os.kill(proc.pid, signal.SIGKILL)
-        proc.wait(timeout=30)
+    proc = lock_holder(HOLDER, run)
+    env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
+    env["PYTHONPATH"] = str(REPO)
+    res = subprocess.run(
+        [sys.executable, "train.py", f"resume={run}"], cwd=REPO, env=env, capture_output=True, text=True,
+        timeout=400,
+    )  # fmt: skip
     assert res.returncode == 2, res.stderr[-2000:]
     assert res.stderr.count("\n") == 1 and f"run directory in use by pid {proc.pid}" in res.stderr
     # the refused process wrote none of the run's own files (Hydra's .hydra/ and train.log it does write)
