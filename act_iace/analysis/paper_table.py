@@ -9,12 +9,12 @@ A cell is a task's final-stage success (%), the mean over the model's training s
 highest seed in brackets when there are several: `58.7 (38-82)`. A kind's mean is the mean of the model's
 task means over the kind's tasks, given only when the model has every task of the kind that any model
 has (else `—`). The caption says which seeds and how many evaluation episodes each run played. Tasks
-that are neither synchronous nor asynchronous (the transfer_cube anchor) get their own block at the end.
+that are neither synchronous nor asynchronous (the transfer_cube anchor) get their own block after them.
 
 With `--grid <config>` (a grid's sweep, as `experiments/grid.py` runs it) the table has the grid's every
-task and model, those with no result yet as `—` (a task's kind is its sim task's), a kind's mean is over
-the tasks that have results (the header says how many of the kind's tasks that is), and the caption
-counts the grid's cells that are in.
+task and model, those with no result yet as `—` (a task's kind from `table.TASK_KINDS`, the sim tasks'),
+a kind's mean is over the tasks that have results (the header says how many of the kind's tasks that
+is), and the caption counts the grid's cells that are in. Tasks of no known kind come last.
 """
 
 from __future__ import annotations
@@ -35,10 +35,10 @@ from act_iace.analysis.runs import (
     parse_sources,
     parse_train_seeds,
 )
-from act_iace.analysis.table import MISSING, MODEL_ORDER, TASK_ORDER, mode_title, ordered
+from act_iace.analysis.table import MISSING, MODEL_ORDER, TASK_KINDS, TASK_ORDER, mode_title, ordered
 from act_iace.user_errors import UserError, run_main
 
-KIND_BLOCKS = (("async", "async mean"), ("sync", "sync mean"), ("anchor", None))
+KIND_BLOCKS = (("async", "async mean"), ("sync", "sync mean"), ("anchor", None), ("unknown", None))
 
 
 @dataclass(frozen=True)
@@ -51,16 +51,6 @@ class PaperTable:
     seeds: list[int]
     eval_seeds: tuple[int, int] | None = None  # the lowest and highest evaluation seed of any run
     grid_done: tuple[int, int] | None = None  # with a grid: (its cells with a result, its cells)
-
-
-def sim_task_kinds(tasks: Sequence[str]) -> dict[str, str]:
-    """Each task's kind, as its sim task declares it (imports sim_envs, hence MuJoCo: only when needed)."""
-    from sim_envs import TASKS
-
-    unknown = sorted(set(tasks) - set(TASKS))
-    if unknown:
-        raise UserError(f"grid: task {unknown[0]!r} is not a sim task (known: {', '.join(sorted(TASKS))})")
-    return {t: TASKS[t].kind for t in tasks}
 
 
 def build(
@@ -78,9 +68,7 @@ def build(
     model_names = [m for m, _ in results]
     grid_done = None
     if grid is not None:
-        missing = sorted({t for _, t, _ in grid} - set(kind_of))
-        if missing:
-            kind_of.update(sim_task_kinds(missing))
+        kind_of.update({t: TASK_KINDS.get(t, "unknown") for _, t, _ in grid if t not in kind_of})
         model_names += [m for m, _, _ in grid]
         grid_done = (sum(1 for m, t, s in grid if s in results.get((m, t), {})), len(grid))
     rates = {key: {s: r.successes / r.episodes for s, r in by_seed.items() if r.episodes > 0}

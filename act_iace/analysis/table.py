@@ -50,6 +50,13 @@ TASK_ORDER = (
     "open_lid", "open_toolbox", "lift_place_towel", "lift_board",
     "transfer_cube", "insertion",
 )  # fmt: skip
+# The kind of each sim task (sim_envs.TASKS declares it; tests/analysis/test_paper_table.py keeps the two
+# equal), for a task that has no result yet to say it: the paper's division, asynchronous or synchronous.
+TASK_KINDS = {
+    "fold_towel": "async", "handover_bag": "async", "hit_hammer": "async", "handover_can": "async",
+    "open_lid": "sync", "open_toolbox": "sync", "lift_place_towel": "sync", "lift_board": "sync",
+    "transfer_cube": "anchor", "insertion": "anchor",
+}  # fmt: skip
 KIND_ORDER = ("async", "sync", "anchor", "unknown")
 KIND_TITLES = {"async": "Asynchronous tasks", "sync": "Synchronous tasks", "anchor": "Anchor tasks (ACT sim)"}
 MISSING = "—"

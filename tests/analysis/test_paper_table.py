@@ -105,10 +105,17 @@ def test_a_grid_shows_its_every_task_and_model_and_counts_its_cells(tmp_path, ma
     assert "3 of the grid's 12 cells are in." in capsys.readouterr().out
 
 
-def test_a_grid_task_that_is_no_sim_task_is_one_line(tmp_path, make_run):
-    from act_iace.user_errors import UserError
-
+def test_a_grid_task_of_no_known_kind_comes_last(tmp_path, make_run, capsys):
     _run(tmp_path / "r", make_run, "act", "handover_can", 0, 2)
     (tmp_path / "grid.yaml").write_text(GRID.replace("fold_towel", "fold_socks"))
-    with pytest.raises(UserError, match=r"grid: task 'fold_socks' is not a sim task \(known: "):
-        main([str(tmp_path / "r"), "--grid", str(tmp_path / "grid.yaml")])
+    assert main([str(tmp_path / "r"), "--grid", str(tmp_path / "grid.yaml")]) == 0
+    head = capsys.readouterr().out.splitlines()[0]
+    tail = "| open_lid | lift_board | **sync mean** (0 of 2) | fold_socks |"
+    assert head == "| model | handover_can | **async mean** " + tail
+
+
+def test_the_kinds_a_task_with_no_result_gets_are_the_sim_tasks():
+    from act_iace.analysis.table import TASK_KINDS
+    from sim_envs import TASKS
+
+    assert TASK_KINDS == {name: task.kind for name, task in TASKS.items()}
