@@ -132,11 +132,16 @@ def to_markdown(t: PaperTable) -> str:
         else str(t.episodes[0])
     )
     cells = "" if t.grid_done is None else f" {t.grid_done[0]} of the grid's {t.grid_done[1]} cells are in."
+    seeds = (
+        f"mean over training seeds {', '.join(map(str, t.seeds))} (lowest-highest seed in brackets)"
+        if len(t.seeds) > 1
+        else f"training seed {t.seeds[0]}"
+    )
     caption = (
-        f"{mode_title(t.mode)}: final-stage success (%), mean over training seeds "
-        f"{', '.join(map(str, t.seeds))} (lowest-highest seed in brackets) of {eps} evaluation episodes "
-        f"per run{_eval_seeds(t)}; a kind's mean over its tasks. {MISSING} = not there yet.{cells} Wilson "
-        "intervals: `python -m act_iace.analysis.table <results> --summary <modes>`."
+        f"{mode_title(t.mode)}: final-stage success (%), {seeds}, of {eps} evaluation episodes "
+        f"per run{_eval_seeds(t)}; a kind's mean (asynchronous, synchronous) over its tasks. {MISSING} = "
+        f"not there yet.{cells} Wilson intervals: `python -m act_iace.analysis.table <results> --summary "
+        "<modes>`."
     )
     return "\n".join(lines) + "\n\n" + caption + "\n"
 

@@ -102,7 +102,9 @@ def test_a_grid_shows_its_every_task_and_model_and_counts_its_cells(tmp_path, ma
     assert out[4] == "| `noiace_split` | — | — | — | — | — | — | — |"  # a grid model with no cell yet
     assert "4 of the grid's 24 cells are in." in out[6]
     assert main([str(tmp_path / "r"), "--grid", str(tmp_path / "grid.yaml"), "--train-seeds", "0"]) == 0
-    assert "3 of the grid's 12 cells are in." in capsys.readouterr().out
+    caption = capsys.readouterr().out.splitlines()[6]
+    assert "3 of the grid's 12 cells are in." in caption
+    assert "final-stage success (%), training seed 0, of 10 evaluation episodes" in caption  # no range
 
 
 def test_a_grid_task_of_no_known_kind_comes_last(tmp_path, make_run, capsys):
