@@ -20,7 +20,9 @@ seed) that both have: the difference of the two runs' success rates over the eva
 paired by evaluation seed (the pairs of `act_iace.analysis.paired`). Its test is the exact two-sided
 sign-flip permutation test of the mean unit difference (`stats.sign_flip_p`), its interval Student's t
 interval over the units (`stats.mean_interval`); each unit weighs the same, whatever its task. With n
-units the test cannot reach a p below 2 / 2^n (0.25 with 3 seeds of one task), which every row shows.
+units that are not ties the test cannot reach a p below 2 / 2^n (0.25 with 3 seeds of one task), which
+every row shows: a tie (both runs at 50 of 50 on a ceiling task, say) flips to itself, so it is no
+evidence either way and lowers no floor.
 **Multiplicity**: Holm's correction within each claim set and execution mode (`stats.holm`): the four
 comparisons of a kind's or a task's claim, the two of "ahead of `act`", the two of "ahead of its
 ablation". A comparison *holds* when the claimed model is ahead with Holm-adjusted p < alpha, is
@@ -69,7 +71,7 @@ class Comparison:
     ci_high: float | None
     p_value: float  # exact two-sided sign-flip permutation test over the units
     p_holm: float  # Holm-adjusted within the claim set
-    min_p: float  # the smallest p the test can reach with this many units
+    min_p: float  # the smallest p the test can reach with these units: 2 / 2^(units that are not ties)
     verdict: str  # holds | contradicted | undecided (from p_holm)
     pairs: int  # evaluation episodes paired, over all units
     b: int  # model succeeded, rival failed (pooled episodes)
@@ -114,8 +116,9 @@ def _compare(rows: Sequence[PairedRow], p_holm: float | None = None, alpha: floa
         model=rows[0].model, rival=rows[0].baseline, scope=" + ".join(r.task for r in rows), units=names,
         unit_diffs=diffs, diff=diff, ci_low=None if math.isnan(lo) else lo,
         ci_high=None if math.isnan(hi) else hi, p_value=p, p_holm=adjusted,
-        min_p=smallest_sign_flip_p(len(diffs)), verdict=verdict, pairs=sum(r.pairs for r in rows), b=b, c=c,
-        networks_p=mcnemar_exact_p(b, c), precision="; ".join(sorted({r.precision for r in rows})),
+        min_p=smallest_sign_flip_p(sum(d != 0 for d in diffs)), verdict=verdict,
+        pairs=sum(r.pairs for r in rows), b=b, c=c, networks_p=mcnemar_exact_p(b, c),
+        precision="; ".join(sorted({r.precision for r in rows})),
     )  # fmt: skip
 
 
@@ -252,9 +255,11 @@ def _qualifiers(cl: Claim, alpha: float) -> str:
     if cl.missing:  # a contradiction stands before every cell is in; say which are still out
         text = f" ({'' if cl.verdict == WAITS else 'so far; waits '}for {', '.join(cl.missing)})"
     if cl.verdict in (UNDECIDED, WAITS) and cl.comparisons and all(c.min_p >= alpha for c in cl.comparisons):
-        n = max(len(c.units) for c in cl.comparisons)
+        best = min(cl.comparisons, key=lambda c: c.min_p)  # the comparison that could go lowest
+        n, ties = len(best.units), sum(d == 0 for d in best.unit_diffs)
         reach = "reaches" if n == 1 else "reach"
-        text += f" (cannot decide: {_runs(n, 'training run')} {reach} p >= {smallest_sign_flip_p(n):.2g})"
+        tied = f", {ties} of them ties," if ties else ""
+        text += f" (cannot decide: {_runs(n, 'training run')}{tied} {reach} p >= {best.min_p:.2g})"
     return text + (", confounded by precision" if cl.confounded else "")
 
 

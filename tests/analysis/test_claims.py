@@ -277,3 +277,25 @@ def test_brief_format_says_one_run_in_the_singular(tmp_path, make_run, capsys):
               if line.startswith("| lift_board: `iace_single` ahead of `act` |")]  # fmt: skip
     assert row.endswith("| **undecided** (cannot decide: 1 training run reaches p >= 1): +70.0 [—, —] over "
                         "1 run (p = 1, Holm 1) |")  # fmt: skip
+
+
+def test_ties_on_a_ceiling_task_lower_no_floor(tmp_path, make_run, capsys):
+    """A tie (both runs 10 of 10 on open_lid) flips to itself under the sign-flip test: 6 units of which 3
+    are ties can reach no lower p than the 3 others alone, 2 / 2^3, and the row says so."""
+    for seed, (ours, theirs) in enumerate([(9, 2), (8, 5), (10, 1)]):
+        _write(tmp_path, make_run, "act", "lift_board", seed, _k(theirs))
+        _write(tmp_path, make_run, "iace_single", "lift_board", seed, _k(ours))
+        _write(tmp_path, make_run, "act", "open_lid", seed, _k(10))
+        _write(tmp_path, make_run, "iace_single", "open_lid", seed, _k(10))
+    claim = _claim(check(find_runs(tmp_path)), "2 tasks: `iace_single` ahead of `act`")
+    (c,) = claim.comparisons
+    assert len(c.units) == 6 and c.unit_diffs.count(0.0) == 3
+    assert c.p_value == pytest.approx(_brute_sign_flip(c.unit_diffs)) == pytest.approx(0.25)
+    assert c.min_p == pytest.approx(0.25)  # not 2 / 2^6
+    assert main([str(tmp_path), "--format", "brief"]) == 0
+    (row,) = [
+        x
+        for x in capsys.readouterr().out.splitlines()
+        if x.startswith("| 2 tasks: `iace_single` ahead of `act`")
+    ]
+    assert "(cannot decide: 6 training runs, 3 of them ties, reach p >= 0.25)" in row
