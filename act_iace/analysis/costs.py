@@ -2,6 +2,7 @@
 
     python -m act_iace.analysis.costs results/cpu [--format md|json]
     python -m act_iace.analysis.costs results/table --by-task [--grid experiments/conf/grid_table.yaml]
+    python -m act_iace.analysis.costs results/table --eval-split
 
 Per run: the code it trained from (run.json's `code` commit, then `code_at_resume`'s when it was resumed
 from another; "+dirty" when the tree had uncommitted changes); `precision` and the machine from run.json
@@ -20,6 +21,13 @@ time the runs took on their machines.
 and the total, the wall time a grid has taken so far. With `--grid <config>` (a grid's sweep:
 `hydra.sweeper.params` model, task, seed) it also says what is left: the (model, task, seed) cells not
 here yet, each at its task's mean minutes a run so far (a task with no cell yet has no estimate: `—`).
+
+`--eval-split` says where evaluation time goes, per task and mode, from what each evaluation recorded:
+the policy's time (`latency_ms`: its mean over every control step, times the steps) as a share of the
+workers' time (`wall_s` x `settings.workers`), the rest being the simulator's (physics, rendering, the
+frames made as training saw them) and the workers' start. A policy call's latency is wall-clock, so a
+worker waiting for a core while the other renders counts it: the share is an upper bound of the policy's
+CPU share.
 """
 
 from __future__ import annotations
@@ -174,6 +182,57 @@ def to_markdown(costs: Sequence[RunCost]) -> str:
     return "\n".join(lines) + "\n"
 
 
+@dataclass(frozen=True)
+class EvalSplit:
+    task: str
+    mode: str
+    steps: int  # control steps the evaluation played (latency_ms.n)
+    policy_s: float  # latency_ms.mean x steps / 1000
+    worker_s: float  # wall_s x workers
+    wall_s: float
+
+
+def eval_splits(records: Sequence[RunRecord]) -> list[EvalSplit]:
+    """One EvalSplit per evaluation file that recorded its latency, wall time and workers."""
+    out = []
+    for rec in records:
+        for f in sorted((rec.path / "eval").glob("eval_results_*.json")):
+            doc = json.loads(f.read_text())
+            lat, wall = doc.get("latency_ms") or {}, doc.get("wall_s")
+            workers = (doc.get("settings") or {}).get("workers")
+            if not (isinstance(lat.get("mean"), (int, float)) and isinstance(lat.get("n"), int)):
+                continue
+            if not (isinstance(wall, (int, float)) and wall > 0 and isinstance(workers, int) and workers > 0):
+                continue
+            task = str(doc.get("task") or (rec.run or {}).get("task"))
+            mode = f.stem.removeprefix("eval_results_")
+            out.append(EvalSplit(task, mode, lat["n"], lat["mean"] * lat["n"] / 1000, wall * workers, wall))
+    return out
+
+
+def eval_split_table(splits: Sequence[EvalSplit]) -> str:
+    """A row per (task, mode): evaluations, minutes a run, control steps a run, policy ms a step, and
+    the policy's share of the workers' time."""
+    head = ["task", "mode", "runs", "min a run", "control steps a run", "policy ms a step", "policy share"]
+    lines = ["| " + " | ".join(head) + " |", "|---|---|" + "---:|" * (len(head) - 2)]
+    for task in ordered(list({x.task for x in splits}), TASK_ORDER):
+        for mode in sorted({x.mode for x in splits if x.task == task}):
+            xs = [x for x in splits if x.task == task and x.mode == mode]
+            steps = sum(x.steps for x in xs)
+            policy, worker = sum(x.policy_s for x in xs), sum(x.worker_s for x in xs)
+            minutes = sum(x.wall_s for x in xs) / 60 / len(xs)
+            row = [task, mode, str(len(xs)), f"{minutes:.1f}", f"{steps / len(xs):.0f}",
+                   f"{1000 * policy / steps:.1f}", f"{100 * policy / worker:.0f}%"]  # fmt: skip
+            lines.append("| " + " | ".join(row) + " |")
+    note = (
+        "\nPolicy share: the policy's wall-clock time over every control step (eval_results' latency_ms) "
+        "over the workers' time (wall_s x workers); the rest is the simulator's (physics, rendering, the "
+        "frames) and the workers' start. An upper bound of the policy's CPU share: a call's latency counts "
+        "the time its worker waits for a core."
+    )
+    return "\n".join(lines) + "\n" + note + "\n"
+
+
 def by_task(costs: Sequence[RunCost], grid: set[tuple[str, str, int]] | None = None) -> str:
     """A row per task (the table's order) and the total; with a grid's cells, what is left of it."""
     modes = sorted({m for c in costs for m in c.eval_min})
@@ -231,6 +290,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--grid", type=Path, default=None, help="with --by-task: a grid config; what is left of it"
     )
+    ap.add_argument("--eval-split", action="store_true", help="where evaluation time goes (markdown)")
     args = ap.parse_args(argv)
     if args.grid is not None and not args.by_task:
         raise UserError(f"--grid {args.grid}: only with --by-task")
@@ -239,6 +299,12 @@ def main(argv: list[str] | None = None) -> int:
     records = [r for r in load_sources(sources) if r.run is not None]
     if not records:
         raise UserError(f"{', '.join(str(d) for _, d in sources)}: no run directories (no run.json below it)")
+    if args.eval_split:
+        splits = eval_splits(records)
+        if not splits:
+            raise UserError("results: no evaluation recorded latency_ms, wall_s and settings.workers")
+        sys.stdout.write(eval_split_table(splits))
+        return 0
     costs = [run_cost(r) for r in sorted(records, key=_order)]
     if args.by_task:
         sys.stdout.write(by_task(costs, grid))

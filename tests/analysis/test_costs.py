@@ -140,3 +140,30 @@ def test_a_grid_without_a_sweep_is_one_line(run, tmp_path):
         main([str(tmp_path), "--by-task", "--grid", str(tmp_path / "grid.yaml")])
     with pytest.raises(UserError, match="--grid .*: only with --by-task"):
         main([str(tmp_path), "--grid", str(tmp_path / "grid.yaml")])
+
+
+def _timed_eval(run_dir, tag, mean_ms, steps, wall_s, workers=2):
+    path = run_dir / "eval" / f"eval_results_{tag}.json"
+    doc = json.loads(path.read_text())
+    doc.update(latency_ms={"mean": mean_ms, "n": steps, "p50": mean_ms}, wall_s=wall_s,
+               settings={"workers": workers})  # fmt: skip
+    path.write_text(json.dumps(doc))
+
+
+def test_eval_split_says_the_policys_share_of_the_workers_time(tmp_path, make_run, capsys):
+    for seed, (chunk_wall, ens_wall) in enumerate([(100.0, 400.0), (140.0, 600.0)]):
+        d = make_run(tmp_path, "act", "lift_board", seed, {"grasp": 5, "lift": 3}, kind="sync")
+        write_eval(d, "chunk25", 50, 25.0)
+        write_eval(d, "ensemble", 50, 10.0)
+        _timed_eval(d, "chunk25", 2.0, 5000, chunk_wall)  # 10 s of policy in 2 x 100 s (2 x 140 s)
+        _timed_eval(d, "ensemble", 40.0, 5000, ens_wall)  # 200 s of policy in 2 x 400 s (2 x 600 s)
+    assert main([str(tmp_path), "--eval-split"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].endswith("| min a run | control steps a run | policy ms a step | policy share |")
+    assert out[2] == "| lift_board | chunk25 | 2 | 2.0 | 5000 | 2.0 | 4% |"  # 20 s of 480 worker-s
+    assert out[3] == "| lift_board | ensemble | 2 | 8.3 | 5000 | 40.0 | 20% |"  # 400 of 2000
+
+
+def test_eval_split_with_nothing_timed_is_one_line(run):
+    with pytest.raises(UserError, match="no evaluation recorded latency_ms, wall_s and settings.workers"):
+        main([str(run.parents[1]), "--eval-split"])
