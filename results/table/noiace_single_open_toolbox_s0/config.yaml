@@ -1,0 +1,103 @@
+model:
+  name: noiace_single
+  arm_dim: 7
+  left_wrist_camera: cam_left_wrist
+  right_wrist_camera: cam_right_wrist
+  hidden_dim: 256
+  dim_feedforward: 1024
+  nheads: 8
+  enc_layers: 4
+  dec_layers: 1
+  local_enc_layers: 2
+  iace_layers: 2
+  iace_input: none
+  iace_memory: all
+  dropout: 0.1
+  fast_dropout: true
+  pre_norm: false
+  activation: relu
+  chunk_size: 50
+  latent_dim: 32
+  use_vae: true
+  kl_weight: 10.0
+  backbone: resnet18
+  pretrained_backbone: false
+  backbone_weights: null
+  freeze_backbone: false
+  backbone_trainable: all
+  backbone_norm: group_norm
+  backbone_stages: 3
+  optim:
+    lr: 0.0001
+    lr_backbone: 0.0001
+    weight_decay: 0.0001
+    betas:
+    - 0.9
+    - 0.999
+task:
+  name: open_toolbox
+  dataset_dir: data/open_toolbox
+  cameras:
+  - cam_high
+  - cam_left_wrist
+  - cam_right_wrist
+  image_size:
+  - 72
+  - 96
+  state_dim: 14
+  stride: 2
+train:
+  profile: cpu
+  batch_size: 8
+  epochs: null
+  max_steps: 3400
+  val_fraction: 0.1
+  split_seed: null
+  val_every_steps: 500
+  val_max_batches: 20
+  ckpt_every_steps: 500
+  log_every_steps: 20
+  num_workers: 0
+  lr: null
+  lr_backbone: null
+  weight_decay: null
+  scheduler: cosine
+  warmup_steps: 100
+  grad_clip: 10.0
+  device: cpu
+  amp: true
+  compile: false
+  channels_last: true
+  pin_memory: true
+  feature_cache: false
+  feature_cache_dtype: float32
+  augment_shift: 0
+  keep_every_steps: 0
+  deterministic: true
+  flush_denormal: true
+  progress: true
+  ddp_find_unused_parameters: false
+  max_cache_gb: null
+  success_episodes: 0
+  success_every: 1
+  success_top_k: 3
+  success_workers: 2
+  success_seed_start: 200000
+  ema_decay: null
+  ema_power: 0.75
+eval:
+  episodes: 25
+  mode: chunk
+  k: 0.01
+  chunk_steps: 25
+  workers: 2
+  threads: 1
+  videos: 2
+  checkpoint: best
+  weights: raw
+  seed_start: 100000
+  device: cpu
+  max_steps: null
+  fresh: false
+seed: 0
+resume: null
