@@ -45,11 +45,6 @@ from act_iace.analysis.stats import CellStats, pool_seeds
 from act_iace.user_errors import UserError, run_main
 
 MODEL_ORDER = ("act", "iace_single", "iace_split", "noiace_single", "noiace_split")
-TASK_ORDER = (
-    "fold_towel", "handover_bag", "hit_hammer", "handover_can",
-    "open_lid", "open_toolbox", "lift_place_towel", "lift_board",
-    "transfer_cube", "insertion",
-)  # fmt: skip
 # The kind of each sim task (sim_envs.TASKS declares it; tests/analysis/test_paper_table.py keeps the two
 # equal), for a task that has no result yet to say it: the paper's division, asynchronous or synchronous.
 TASK_KINDS = {
@@ -57,6 +52,7 @@ TASK_KINDS = {
     "open_lid": "sync", "open_toolbox": "sync", "lift_place_towel": "sync", "lift_board": "sync",
     "transfer_cube": "anchor", "insertion": "anchor",
 }  # fmt: skip
+TASK_ORDER = tuple(TASK_KINDS)  # the paper's order: asynchronous, synchronous, then the anchors
 KIND_ORDER = ("async", "sync", "anchor", "unknown")
 KIND_TITLES = {"async": "Asynchronous tasks", "sync": "Synchronous tasks", "anchor": "Anchor tasks (ACT sim)"}
 MISSING = "—"
